@@ -1,0 +1,45 @@
+#include "apps/cli.hpp"
+
+#include <CLI/CLI.hpp>
+#include <fmt/format.h>
+#include <omp.h>
+
+#include <iostream>
+
+#include "core/error.hpp"
+
+namespace vpump {
+
+int run_main(const std::string& program, const std::string& description, int argc, char** argv,
+             const std::function<int(const RunOptions&)>& run) {
+  RunOptions opt;
+  CLI::App app{description, program};
+  app.add_option("config", opt.config, "the INI configuration")->required();
+  app.add_option("--set", opt.overrides, "override one key, SECTION.KEY=VALUE (repeatable)")->allow_extra_args(false);
+  app.add_option("--out", opt.out, "the run folder (default: [output] dir)");
+  app.add_option("--threads", opt.threads, "OpenMP threads (default: OMP_NUM_THREADS)")->check(CLI::Range(1, 1024));
+  app.add_flag("--quiet", opt.quiet, "no progress line");
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::CallForHelp& e) {
+    return app.exit(e);
+  } catch (const CLI::ParseError& e) {
+    std::cerr << program << ": command line: " << e.what() << " (see --help)\n";
+    return exit_input_error;
+  }
+  if (opt.threads > 0) omp_set_num_threads(opt.threads);
+  try {
+    return run(opt);
+  } catch (const InputError& e) {
+    std::cerr << program << ": " << e.what() << "\n";
+    return exit_input_error;
+  } catch (const NumericalError& e) {
+    std::cerr << "\n" << program << ": numerical failure: " << e.what() << "\n";
+    return exit_numerical_error;
+  } catch (const std::exception& e) {
+    std::cerr << "\n" << program << ": error: " << e.what() << "\n";
+    return 1;
+  }
+}
+
+}  // namespace vpump

@@ -1,0 +1,45 @@
+#include "apps/schema.hpp"
+
+namespace vpump {
+
+const Schema& vpump_schema() {
+  static const Schema schema = [] {
+    Schema s;
+    s.add("model.name", "tank2d", "tank2d (open tube in a rigid tank, 2D) or loop3d (closed loop, 3D)")
+        .add("domain.cells", "512 128", "cell counts (nx ny [nz]); physical sizes stay fixed, h and ds follow")
+        .add("fluid.density", "1", "rho, g/cm^3")
+        .add("fluid.viscosity", "0.01", "dynamic viscosity mu, g/(cm s)")
+        .add("time.t_end", "50", "simulated time, s")
+        .add("time.dt", "auto", "time step, s; auto: the LBM derives it from lbm.mach and lbm.u_ref")
+        .add("pump.frequency", "1.05", "drive frequency f, Hz")
+        .add("pump.amplitude", "0.5", "drive amplitude a, cm (at most the tube radius)")
+        .add("pump.duty", "0.5", "the paper's d, in (0, 1]: fraction of the period that squeezes")
+        .add("pump.start", "auto", "start of the pumped section, fraction of the tube; auto: 0.25 (tank2d)")
+        .add("pump.end", "auto", "end of the pumped section, fraction of the tube; auto: 0.5 (tank2d)")
+        .add("tank2d.box", "20 5", "box X Y, cm")
+        .add("tank2d.tube_center_y", "2.5", "y of the tube axis, cm")
+        .add("tank2d.tube_radius", "0.5", "tube half-width r, cm")
+        .add("tank2d.tube_start", "auto", "x of the tube's left end, cm; auto: X/3")
+        .add("tank2d.tube_end", "auto", "x of the tube's right end, cm; auto: 2X/3")
+        .add("tank2d.tank_inset", "0.5078125", "inset of the rigid tank from every side of the box, cm (13h at 512x128)")
+        .add("tank2d.spacing_per_h", "0.25", "largest Lagrangian spacing, in meshwidths")
+        .add("tank2d.tube_tether", "900", "tether stiffness c_t on every tube point")
+        .add("tank2d.tank_tether", "26000", "tether stiffness c_t on the tank")
+        .add("tank2d.stretch", "120", "stretching stiffness c_s on the tube lines and the tank")
+        .add("ib.kernel", "cosine4", "delta kernel: cosine4, peskin4, roma3 or linear2")
+        .add("lbm.collision", "regularized", "bgk, trt or regularized (default: the only one stable on every tank2d case)")
+        .add("lbm.mach", "0.08", "target Mach number at lbm.u_ref; sets dt when time.dt = auto")
+        .add("lbm.u_ref", "30", "reference speed for the Mach target, cm/s (measured peak ~27 cm/s at 2.15 Hz)")
+        .add("lbm.trt_magic", "0.1875", "TRT magic parameter Lambda = (tau+ - 1/2)(tau- - 1/2)")
+        .add("lbm.mach_limit", "0.2", "a run whose max Mach number exceeds this stops with exit 3")
+        .add("diagnostics.flux_x", "auto", "x (cm) of the flux section (tank2d); auto: the tube's right end")
+        .add("diagnostics.sample_interval", "0.001", "s between samples written to series.h5")
+        .add("diagnostics.check_interval", "10", "steps between the guards on Mach number and finiteness")
+        .add("output.dir", "runs/tank2d", "the run folder (overridden by --out)")
+        .add("output.field_interval", "0", "s between VTK field dumps; 0 means none");
+    return s;
+  }();
+  return schema;
+}
+
+}  // namespace vpump

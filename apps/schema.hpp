@@ -1,0 +1,10 @@
+#pragma once
+// Every INI key vpump understands (spec/interface.md), with defaults and the
+// comment written beside it into config.resolved.ini.
+#include "core/config.hpp"
+
+namespace vpump {
+
+const Schema& vpump_schema();
+
+}  // namespace vpump

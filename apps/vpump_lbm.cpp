@@ -1,0 +1,7 @@
+// vpump_lbm: the lattice-Boltzmann IB solver (spec/interface.md).
+#include "apps/lbm_tank2d.hpp"
+
+int main(int argc, char** argv) {
+  return vpump::run_main("vpump_lbm", "vpump: valveless pumping with the lattice-Boltzmann immersed boundary method", argc,
+                         argv, vpump::run_lbm);
+}

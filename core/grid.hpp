@@ -1,0 +1,92 @@
+#pragma once
+// The Eulerian grid and its fields, shared by both fluids and the IB.
+//
+// Nodes sit at x_i = origin + i h, i = 0..cells-1, periodic in every direction.
+// Storage is structure-of-arrays with an optional halo of `halo` layers on each
+// side, so MPI domain decomposition can add ghost layers without changing the
+// indexing seen by kernels; today halo = 0 and periodicity is by wrapping.
+// Storage goes through `HostSpace` so a device memory space can replace it.
+#include <algorithm>
+#include <array>
+#include <cstddef>
+#include <vector>
+
+namespace vpump {
+
+template <int D>
+struct Grid {
+  static_assert(D == 2 || D == 3, "vpump grids are 2D or 3D");
+  static constexpr int dim = D;
+  std::array<int, D> cells{};
+  double h = 1.0;
+  int halo = 0;
+
+  [[nodiscard]] std::array<int, D> padded() const {
+    std::array<int, D> p{};
+    for (int d = 0; d < D; ++d) p[d] = cells[d] + 2 * halo;
+    return p;
+  }
+  [[nodiscard]] std::size_t size() const {  // interior nodes
+    std::size_t n = 1;
+    for (int d = 0; d < D; ++d) n *= static_cast<std::size_t>(cells[d]);
+    return n;
+  }
+  [[nodiscard]] std::size_t storage_size() const {
+    std::size_t n = 1;
+    for (int c : padded()) n *= static_cast<std::size_t>(c);
+    return n;
+  }
+  [[nodiscard]] std::array<double, D> length() const {
+    std::array<double, D> l{};
+    for (int d = 0; d < D; ++d) l[d] = cells[d] * h;
+    return l;
+  }
+  /// Storage index of interior node (i, j[, k]); x is the fastest index.
+  [[nodiscard]] std::size_t index(int i, int j, int k = 0) const {
+    const auto p = padded();
+    std::size_t idx = static_cast<std::size_t>(i + halo) + static_cast<std::size_t>(p[0]) * static_cast<std::size_t>(j + halo);
+    if constexpr (D == 3) idx += static_cast<std::size_t>(p[0]) * static_cast<std::size_t>(p[1]) * static_cast<std::size_t>(k + halo);
+    return idx;
+  }
+  /// Periodic wrap of an integer node coordinate along direction d.
+  [[nodiscard]] int wrap(int i, int d) const {
+    const int n = cells[d];
+    i %= n;
+    return i < 0 ? i + n : i;
+  }
+};
+
+/// Memory space of a field. Only the host exists now; a device space would
+/// provide the same allocate/copy interface.
+struct HostSpace {
+  template <class T>
+  using buffer = std::vector<T>;
+};
+
+/// A field with C components per node, stored component by component.
+template <int D, int C, class Space = HostSpace>
+class Field {
+ public:
+  static constexpr int components = C;
+  Field() = default;
+  explicit Field(const Grid<D>& grid, double value = 0.0) : grid_(grid) {
+    for (auto& c : data_) c.assign(grid.storage_size(), value);
+  }
+  [[nodiscard]] const Grid<D>& grid() const { return grid_; }
+  double* component(int c) { return data_[c].data(); }
+  [[nodiscard]] const double* component(int c) const { return data_[c].data(); }
+  void fill(double value) {
+    for (auto& c : data_) std::fill(c.begin(), c.end(), value);
+  }
+
+ private:
+  Grid<D> grid_{};
+  std::array<typename Space::template buffer<double>, C> data_{};
+};
+
+template <int D>
+using VectorField = Field<D, D>;
+template <int D>
+using ScalarField = Field<D, 1>;
+
+}  // namespace vpump

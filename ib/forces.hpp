@@ -1,0 +1,28 @@
+#pragma once
+// Structure forces per unit Lagrangian measure (spec/model.md §1):
+//   F = c_t (Z - X) - dE/dX,   E = 1/2 c_s Int (|X_s| - 1)^2 ds.
+// Discretely, each link carries E_l = 1/2 c_s L0 (|dX| / L0 - 1)^2 and the
+// force on point k is -(1 / dA_k) dE/dX_k, so F_k dA_k sums to the exact
+// gradient of the discrete energy (tested against finite differences).
+#include "geometry/structure.hpp"
+
+namespace vpump {
+
+/// F += c_t (Z - X).
+template <int D>
+void add_tether_force(const Structure<D>& s, Points<D>& F);
+/// F += -(1/dA) dE_stretch/dX, with tension T = c_s (|dX|/L0 - 1) along each link.
+template <int D>
+void add_stretch_force(const Structure<D>& s, Points<D>& F);
+/// F = tether + stretch, resized to the structure.
+template <int D>
+void compute_forces(const Structure<D>& s, Points<D>& F);
+
+/// sum_k 1/2 c_t |Z_k - X_k|^2 dA_k
+template <int D>
+double tether_energy(const Structure<D>& s);
+/// sum_links 1/2 c_s L0 (|dX| / L0 - 1)^2
+template <int D>
+double stretch_energy(const Structure<D>& s);
+
+}  // namespace vpump

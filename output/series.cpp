@@ -1,0 +1,120 @@
+#include "output/series.hpp"
+
+#include <hdf5.h>
+
+#include <fmt/format.h>
+#include <stdexcept>
+
+#include "core/error.hpp"
+
+namespace vpump {
+
+struct SeriesFile::Impl {
+  hid_t file = -1;
+  std::vector<hid_t> datasets;
+};
+
+namespace {
+void check(herr_t status, const std::string& what) {
+  if (status < 0) throw std::runtime_error("HDF5: " + what);
+}
+}  // namespace
+
+SeriesFile::SeriesFile(const std::string& path, std::vector<std::string> columns, std::vector<std::string> units)
+    : impl_(std::make_unique<Impl>()), columns_(std::move(columns)), buffer_(columns_.size()) {
+  H5Eset_auto2(H5E_DEFAULT, nullptr, nullptr);  // errors are reported by return codes
+  impl_->file = H5Fcreate(path.c_str(), H5F_ACC_TRUNC, H5P_DEFAULT, H5P_DEFAULT);
+  if (impl_->file < 0) throw std::runtime_error("cannot create " + path);
+  const hsize_t zero = 0, unlimited = H5S_UNLIMITED, chunk = 4096;
+  for (std::size_t c = 0; c < columns_.size(); ++c) {
+    const hid_t space = H5Screate_simple(1, &zero, &unlimited);
+    const hid_t props = H5Pcreate(H5P_DATASET_CREATE);
+    check(H5Pset_chunk(props, 1, &chunk), "chunk");
+    const hid_t ds = H5Dcreate2(impl_->file, ("/" + columns_[c]).c_str(), H5T_NATIVE_DOUBLE, space, H5P_DEFAULT, props,
+                                H5P_DEFAULT);
+    if (ds < 0) throw std::runtime_error("cannot create dataset " + columns_[c] + " in " + path);
+    H5Pclose(props);
+    H5Sclose(space);
+    if (c < units.size()) {
+      const hid_t str = H5Tcopy(H5T_C_S1);
+      H5Tset_size(str, units[c].size() + 1);
+      const hid_t aspace = H5Screate(H5S_SCALAR);
+      const hid_t attr = H5Acreate2(ds, "units", str, aspace, H5P_DEFAULT, H5P_DEFAULT);
+      check(H5Awrite(attr, str, units[c].c_str()), "units attribute");
+      H5Aclose(attr);
+      H5Sclose(aspace);
+      H5Tclose(str);
+    }
+    impl_->datasets.push_back(ds);
+  }
+}
+
+SeriesFile::~SeriesFile() {
+  try {
+    flush();
+  } catch (...) {
+  }
+  for (hid_t ds : impl_->datasets) H5Dclose(ds);
+  if (impl_->file >= 0) H5Fclose(impl_->file);
+}
+
+std::uint64_t SeriesFile::buffered_rows() const { return buffer_.empty() ? 0 : buffer_[0].size(); }
+
+void SeriesFile::append(const std::vector<double>& row) {
+  if (row.size() != columns_.size()) throw std::logic_error("SeriesFile::append: wrong row width");
+  for (std::size_t c = 0; c < row.size(); ++c) buffer_[c].push_back(row[c]);
+}
+
+void SeriesFile::flush() {
+  const hsize_t n = buffered_rows();
+  if (n > 0) {
+    const hsize_t start = written_, total = written_ + n;
+    for (std::size_t c = 0; c < columns_.size(); ++c) {
+      const hid_t ds = impl_->datasets[c];
+      check(H5Dset_extent(ds, &total), "extend " + columns_[c]);
+      const hid_t fspace = H5Dget_space(ds);
+      check(H5Sselect_hyperslab(fspace, H5S_SELECT_SET, &start, nullptr, &n, nullptr), "select");
+      const hid_t mspace = H5Screate_simple(1, &n, nullptr);
+      check(H5Dwrite(ds, H5T_NATIVE_DOUBLE, mspace, fspace, H5P_DEFAULT, buffer_[c].data()), "write " + columns_[c]);
+      H5Sclose(mspace);
+      H5Sclose(fspace);
+      buffer_[c].clear();
+    }
+    written_ = total;
+  }
+  check(H5Fflush(impl_->file, H5F_SCOPE_GLOBAL), "flush");
+}
+
+void SeriesFile::attribute(const std::string& name, double value) {
+  const hid_t space = H5Screate(H5S_SCALAR);
+  const hid_t attr = H5Acreate2(impl_->file, name.c_str(), H5T_NATIVE_DOUBLE, space, H5P_DEFAULT, H5P_DEFAULT);
+  check(H5Awrite(attr, H5T_NATIVE_DOUBLE, &value), "attribute " + name);
+  H5Aclose(attr);
+  H5Sclose(space);
+}
+
+std::vector<double> read_series(const std::string& path, const std::string& dataset) {
+  H5Eset_auto2(H5E_DEFAULT, nullptr, nullptr);
+  const hid_t file = H5Fopen(path.c_str(), H5F_ACC_RDONLY, H5P_DEFAULT);
+  if (file < 0) throw InputError(path + ": not a readable HDF5 file");
+  const hid_t ds = H5Dopen2(file, dataset.c_str(), H5P_DEFAULT);
+  if (ds < 0) {
+    H5Fclose(file);
+    throw InputError(fmt::format("{}: no dataset {}", path, dataset));
+  }
+  const hid_t space = H5Dget_space(ds);
+  hsize_t n = 0;
+  const int rank = H5Sget_simple_extent_dims(space, &n, nullptr);
+  std::vector<double> out;
+  if (rank == 1) {
+    out.resize(n);
+    if (n > 0 && H5Dread(ds, H5T_NATIVE_DOUBLE, H5S_ALL, H5S_ALL, H5P_DEFAULT, out.data()) < 0) out.clear();
+  }
+  H5Sclose(space);
+  H5Dclose(ds);
+  H5Fclose(file);
+  if (rank != 1) throw InputError(fmt::format("{}: dataset {} is not one-dimensional", path, dataset));
+  return out;
+}
+
+}  // namespace vpump

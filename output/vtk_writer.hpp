@@ -1,0 +1,42 @@
+#pragma once
+// VTK XML output through VTK's own writers: .vti image data for the fields,
+// .vtp poly data for the markers, and a .pvd collection that ParaView opens
+// as one time series.
+#include <array>
+#include <string>
+#include <vector>
+
+namespace vpump {
+
+/// Values per node (or per marker), interleaved by component; nodes x-fastest.
+struct NodeArray {
+  std::string name;
+  int components = 1;
+  std::vector<double> values;
+};
+
+/// Writes a .vti on the grid of `dims` nodes at spacing h from the origin.
+void write_vti(const std::string& path, std::array<int, 3> dims, double h, const std::vector<NodeArray>& arrays);
+
+/// Writes a .vtp of points (3 x N, interleaved) with polylines joining them.
+void write_vtp(const std::string& path, const std::vector<double>& points, const std::vector<std::vector<int>>& lines,
+               const std::vector<NodeArray>& arrays);
+
+/// A .pvd collection, rewritten whole at every add so it is valid at any moment.
+class PvdCollection {
+ public:
+  explicit PvdCollection(std::string path) : path_(std::move(path)) {}
+  /// `file` is relative to the .pvd's folder.
+  void add(double time, const std::string& file, int part = 0);
+
+ private:
+  struct Entry {
+    double time;
+    int part;
+    std::string file;
+  };
+  std::string path_;
+  std::vector<Entry> entries_;
+};
+
+}  // namespace vpump

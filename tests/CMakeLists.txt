@@ -1,0 +1,20 @@
+# The test suite mirrors the source folders. Run with OMP_NUM_THREADS=2.
+include(GoogleTest)
+
+function(vpump_test name)
+  add_executable(${name} ${ARGN})
+  target_link_libraries(${name} PRIVATE vpump_app GTest::gtest_main)
+  target_include_directories(${name} PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
+  target_compile_definitions(${name} PRIVATE VPUMP_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
+                             VPUMP_LBM_EXE="$<TARGET_FILE:vpump_lbm>")
+  gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES ENVIRONMENT OMP_NUM_THREADS=2)
+endfunction()
+
+vpump_test(test_core core/test_config.cpp)
+vpump_test(test_geometry geometry/test_tank2d.cpp)
+vpump_test(test_ib ib/test_kernels.cpp ib/test_interaction.cpp ib/test_forces.cpp)
+vpump_test(test_lbm lbm/test_lattice.cpp lbm/test_units.cpp lbm/test_validation.cpp lbm/test_membrane.cpp)
+vpump_test(test_output output/test_output.cpp)
+vpump_test(test_apps apps/test_bad_input.cpp apps/test_run.cpp)
+target_link_libraries(test_output PRIVATE ${VTK_LIBRARIES} PkgConfig::HDF5)
+add_dependencies(test_apps vpump_lbm)

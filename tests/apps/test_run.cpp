@@ -1,0 +1,52 @@
+// A short tank2d run end to end: the run folder, its files and their contents.
+#include <gtest/gtest.h>
+
+#include <fstream>
+#include <nlohmann/json.hpp>
+
+#include "apps/app_test_util.hpp"
+#include "output/series.hpp"
+
+using namespace vpump::test;
+
+TEST(LbmRun, ShortTank2DRunWritesAConsistentRunFolder) {
+  const auto out = scratch_dir("short_run");
+  const auto o = run_command(shipped("tank2d.ini") +
+                             " --set 'domain.cells=256 64' --set time.t_end=0.2 --set pump.frequency=5"
+                             " --set output.field_interval=0.1 --out " + out.string());
+  ASSERT_EQ(o.status, 0) << o.err;
+  std::ifstream in(out / "summary.json");
+  const auto s = nlohmann::json::parse(in);
+  for (const char* key : {"solver", "model", "steps", "dt", "t_end", "net_flow", "net_flow_last_periods", "periods_used",
+                          "wall_seconds", "max_mach", "mass_drift_rel"})
+    EXPECT_TRUE(s.contains(key)) << key;
+  EXPECT_EQ(s["solver"], "lbm");
+  EXPECT_EQ(s["model"], "tank2d");
+  EXPECT_NEAR(s["t_end"].get<double>(), 0.2, s["dt"].get<double>());
+  EXPECT_LT(s["mass_drift_rel"].get<double>(), 1e-10);
+  EXPECT_LT(s["max_mach"].get<double>(), 0.1);
+  EXPECT_GT(s["max_mach"].get<double>(), 1e-4);  // the pump did move the fluid
+  EXPECT_EQ(s["periods_used"].get<int>(), 1);
+
+  const auto t = vpump::read_series((out / "series.h5").string(), "/time");
+  const auto q = vpump::read_series((out / "series.h5").string(), "/flux");
+  const auto p = vpump::read_series((out / "series.h5").string(), "/pressure");
+  ASSERT_EQ(t.size(), q.size());
+  ASSERT_EQ(t.size(), p.size());
+  EXPECT_GE(t.size(), 200u);
+  EXPECT_DOUBLE_EQ(t.front(), 0.0);
+  for (std::size_t i = 1; i < t.size(); ++i) ASSERT_GT(t[i], t[i - 1]);
+  EXPECT_TRUE(std::filesystem::exists(out / "config.resolved.ini"));
+  EXPECT_TRUE(std::filesystem::exists(out / "fields/tank2d.pvd"));
+  EXPECT_TRUE(std::filesystem::exists(out / "fields/fluid_000002.vti"));
+  EXPECT_TRUE(std::filesystem::exists(out / "fields/markers_000002.vtp"));
+
+  // config.resolved.ini reproduces the run's configuration.
+  const auto again = scratch_dir("short_run_again");
+  const auto o2 = run_command((out / "config.resolved.ini").string() + " --out " + again.string());
+  ASSERT_EQ(o2.status, 0) << o2.err;
+  std::ifstream in2(again / "summary.json");
+  const auto s2 = nlohmann::json::parse(in2);
+  EXPECT_EQ(s2["net_flow"], s["net_flow"]);
+  EXPECT_EQ(s2["steps"], s["steps"]);
+}

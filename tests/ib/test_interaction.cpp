@@ -1,0 +1,79 @@
+// Spreading and interpolation are exact adjoints and spreading conserves force.
+#include <gtest/gtest.h>
+
+#include <random>
+
+#include "ib/interaction.hpp"
+
+using namespace vpump;
+
+namespace {
+template <int D>
+Grid<D> test_grid() {
+  Grid<D> g;
+  for (int d = 0; d < D; ++d) g.cells[d] = 12 + 4 * d;
+  g.h = 0.3;
+  return g;
+}
+
+template <int D>
+void check_adjoint(const std::string& kernel_name) {
+  const Grid<D> g = test_grid<D>();
+  const DeltaKernel kernel = make_kernel(kernel_name);
+  std::mt19937 rng(7);
+  std::uniform_real_distribution<double> uni(0.0, 1.0);
+  const int n = 50;
+  Points<D> X(D, n), F(D, n);
+  Eigen::VectorXd dA(n);
+  for (int k = 0; k < n; ++k) {
+    for (int d = 0; d < D; ++d) {
+      X(d, k) = uni(rng) * g.cells[d] * g.h;  // including near the periodic seam
+      F(d, k) = uni(rng) - 0.5;
+    }
+    dA(k) = 0.01 + uni(rng) * 0.02;
+  }
+  VectorField<D> u(g), f(g);
+  for (int d = 0; d < D; ++d)
+    for (std::size_t i = 0; i < g.storage_size(); ++i) u.component(d)[i] = uni(rng) - 0.5;
+  spread(kernel, X, F, dA, f);
+  Points<D> U;
+  interpolate(kernel, u, X, U);
+  double grid_side = 0.0, marker_side = 0.0;
+  const double hd = std::pow(g.h, D);
+  for (int d = 0; d < D; ++d) {
+    for (std::size_t i = 0; i < g.storage_size(); ++i) grid_side += f.component(d)[i] * u.component(d)[i] * hd;
+    double total_grid = 0.0;
+    for (std::size_t i = 0; i < g.storage_size(); ++i) total_grid += f.component(d)[i] * hd;
+    const double total_markers = (F.row(d).transpose().array() * dA.array()).sum();
+    EXPECT_NEAR(total_grid, total_markers, 1e-14) << "force conservation, component " << d;
+  }
+  for (int k = 0; k < n; ++k)
+    for (int d = 0; d < D; ++d) marker_side += F(d, k) * U(d, k) * dA(k);
+  EXPECT_NEAR(grid_side, marker_side, 1e-14 * std::max(1.0, std::abs(marker_side))) << kernel_name;
+}
+}  // namespace
+
+TEST(Interaction, SpreadAndInterpolateAreAdjointIn2D) {
+  for (const auto& k : kernel_names()) check_adjoint<2>(k);
+}
+
+TEST(Interaction, SpreadAndInterpolateAreAdjointIn3D) {
+  for (const auto& k : kernel_names()) check_adjoint<3>(k);
+}
+
+TEST(Interaction, InterpolationIsExactForConstantsAndLinearKernelForLinears) {
+  const Grid<2> g = test_grid<2>();
+  VectorField<2> u(g);
+  for (int j = 0; j < g.cells[1]; ++j)
+    for (int i = 0; i < g.cells[0]; ++i) {
+      u.component(0)[g.index(i, j)] = 2.5;
+      u.component(1)[g.index(i, j)] = 1.0 + 0.5 * i * g.h;  // linear in x
+    }
+  Points<2> X(2, 1), U;
+  X << 1.37, 2.01;
+  for (const auto& name : kernel_names()) {
+    interpolate(make_kernel(name), u, X, U);
+    EXPECT_NEAR(U(0, 0), 2.5, 1e-14) << name;
+    if (name != "cosine4") EXPECT_NEAR(U(1, 0), 1.0 + 0.5 * 1.37, 1e-13) << name;
+  }
+}

@@ -117,6 +117,7 @@ class LbmTank2D {
         }()) {
     velocity_.resize(2, model_.structure.size());
     force_.setZero(2, model_.structure.size());
+    stencils_.update(settings_.kernel, model_.grid, model_.structure.position);
   }
 
   void step() {
@@ -157,10 +158,14 @@ class LbmTank2D {
 
  private:
   void interpolate_velocity() {
-    interpolate(settings_.kernel, fluid_.velocity(), model_.structure.position, velocity_);
+    interpolate(stencils_, fluid_.velocity(), velocity_);
     velocity_ *= units_.velocity_to_physical(1.0);
   }
-  void move_markers() { model_.structure.position += settings_.dt * velocity_; }
+  void move_markers() {
+    model_.structure.position += settings_.dt * velocity_;
+    // The new positions' weights serve this step's spreading and the next step's interpolation.
+    stencils_.update(settings_.kernel, model_.grid, model_.structure.position);
+  }
   void compute_forces() {
     model_.pump.update_targets(time() + settings_.dt, model_.structure.target);
     vpump::compute_forces(model_.structure, force_);
@@ -169,7 +174,7 @@ class LbmTank2D {
     auto& f = fluid_.force();
     f.fill(0.0);
     lattice_force_ = force_ * units_.force_density_to_lattice(1.0);
-    spread(settings_.kernel, model_.structure.position, lattice_force_, model_.structure.measure, f);
+    spread(stencils_, lattice_force_, model_.structure.measure, f);
   }
   void lbm_step() { fluid_.step(); }
 
@@ -178,6 +183,7 @@ class LbmTank2D {
   lbm::UnitConverter units_;
   lbm::Fluid<lbm::D2Q9> fluid_;
   Points<2> velocity_, force_, lattice_force_;
+  Stencils<2> stencils_;
   long step_ = 0;
   double ib_seconds_ = 0.0;
 };

@@ -51,8 +51,13 @@ struct Grid {
   /// Periodic wrap of an integer node coordinate along direction d.
   [[nodiscard]] int wrap(int i, int d) const {
     const int n = cells[d];
-    i %= n;
-    return i < 0 ? i + n : i;
+    if (i < 0) i += n;  // the common case: a few cells past an edge
+    else if (i >= n) i -= n;
+    if (i < 0 || i >= n) {  // far outside: fall back to the modulo
+      i %= n;
+      if (i < 0) i += n;
+    }
+    return i;
   }
 };
 
@@ -63,25 +68,29 @@ struct HostSpace {
   using buffer = std::vector<T>;
 };
 
-/// A field with C components per node, stored component by component.
+/// Distance in elements between consecutive arrays (components, populations)
+/// that live in one allocation: the storage size plus a pad, so that arrays
+/// of power-of-two size do not all map to the same cache sets.
+inline std::size_t padded_stride(std::size_t storage, std::size_t pad = 40) { return storage + pad; }
+
+/// A field with C components per node, stored component by component in one
+/// allocation, each component at its own cache-set offset.
 template <int D, int C, class Space = HostSpace>
 class Field {
  public:
   static constexpr int components = C;
   Field() = default;
-  explicit Field(const Grid<D>& grid, double value = 0.0) : grid_(grid) {
-    for (auto& c : data_) c.assign(grid.storage_size(), value);
-  }
+  explicit Field(const Grid<D>& grid, double value = 0.0)
+      : grid_(grid), stride_(padded_stride(grid.storage_size())), data_(C * stride_, value) {}
   [[nodiscard]] const Grid<D>& grid() const { return grid_; }
-  double* component(int c) { return data_[c].data(); }
-  [[nodiscard]] const double* component(int c) const { return data_[c].data(); }
-  void fill(double value) {
-    for (auto& c : data_) std::fill(c.begin(), c.end(), value);
-  }
+  double* component(int c) { return data_.data() + c * stride_; }
+  [[nodiscard]] const double* component(int c) const { return data_.data() + c * stride_; }
+  void fill(double value) { std::fill(data_.begin(), data_.end(), value); }
 
  private:
   Grid<D> grid_{};
-  std::array<typename Space::template buffer<double>, C> data_{};
+  std::size_t stride_ = 0;
+  typename Space::template buffer<double> data_;
 };
 
 template <int D>

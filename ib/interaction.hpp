@@ -5,7 +5,13 @@
 // They are exact adjoints, <S F, u> h^D = <F, J u>_dA, and spreading conserves
 // the total force. Both are deterministic whatever the thread count: spreading
 // runs markers in a fixed order, interpolation writes one marker per iteration.
+//
+// The separable weights of every marker are computed once per position
+// (Stencils) and shared by the spreading of one step and the interpolation of
+// the next, which see the same marker positions.
 #include <array>
+#include <cmath>
+#include <vector>
 
 #include "core/grid.hpp"
 #include "geometry/structure.hpp"
@@ -13,92 +19,103 @@
 
 namespace vpump {
 
-/// The tensor-product stencil of one marker: first node and weights per direction.
+/// The tensor-product stencil of one marker: wrapped node indices and weights per direction.
 template <int D>
 struct MarkerStencil {
-  std::array<int, D> first{};
+  std::array<std::array<int, max_kernel_support>, D> node{};
   std::array<std::array<double, max_kernel_support>, D> w{};
+};
 
-  MarkerStencil(const DeltaKernel& kernel, const Grid<D>& grid, const auto& x) {
-    for (int d = 0; d < D; ++d) kernel.weights(x[d] / grid.h, first[d], w[d].data());
+template <int D>
+class Stencils {
+ public:
+  Stencils() = default;
+  Stencils(const DeltaKernel& kernel, const Grid<D>& grid, const Points<D>& X) { update(kernel, grid, X); }
+
+  void update(const DeltaKernel& kernel, const Grid<D>& grid, const Points<D>& X) {
+    support_ = kernel.support;
+    grid_ = grid;
+    stencils_.resize(X.cols());
+    const int n = static_cast<int>(X.cols());
+#pragma omp parallel for schedule(static)
+    for (int k = 0; k < n; ++k) {
+      MarkerStencil<D>& st = stencils_[k];
+      for (int d = 0; d < D; ++d) {
+        int first = 0;
+        kernel.weights(X(d, k) / grid.h, first, st.w[d].data());
+        for (int a = 0; a < support_; ++a) st.node[d][a] = grid.wrap(first + a, d);
+      }
+    }
   }
+  [[nodiscard]] int support() const { return support_; }
+  [[nodiscard]] std::size_t size() const { return stencils_.size(); }
+  [[nodiscard]] const MarkerStencil<D>& operator[](std::size_t k) const { return stencils_[k]; }
+  [[nodiscard]] const Grid<D>& grid() const { return grid_; }
+
+  /// Calls visit(storage index, weight) for every node of marker k, in a fixed order.
+  template <class Visit>
+  void for_each_node(std::size_t k, Visit&& visit) const {
+    const MarkerStencil<D>& st = stencils_[k];
+    const int n = support_;
+    if constexpr (D == 2) {
+      for (int b = 0; b < n; ++b)
+        for (int a = 0; a < n; ++a) visit(grid_.index(st.node[0][a], st.node[1][b]), st.w[0][a] * st.w[1][b]);
+    } else {
+      for (int c = 0; c < n; ++c)
+        for (int b = 0; b < n; ++b)
+          for (int a = 0; a < n; ++a)
+            visit(grid_.index(st.node[0][a], st.node[1][b], st.node[2][c]), st.w[0][a] * st.w[1][b] * st.w[2][c]);
+    }
+  }
+
+ private:
+  int support_ = 4;
+  Grid<D> grid_{};
+  std::vector<MarkerStencil<D>> stencils_;
 };
 
 /// Adds the spread force density of F (force per unit measure) to `force`.
 template <int D>
-void spread(const DeltaKernel& kernel, const Points<D>& X, const Points<D>& F, const Eigen::VectorXd& measure,
-            VectorField<D>& force) {
-  const Grid<D>& g = force.grid();
-  const int n = kernel.support;
-  const double inv_hd = 1.0 / std::pow(g.h, D);
+void spread(const Stencils<D>& stencils, const Points<D>& F, const Eigen::VectorXd& measure, VectorField<D>& force) {
+  const double inv_hd = 1.0 / std::pow(force.grid().h, D);
   std::array<double*, D> f{};
   for (int d = 0; d < D; ++d) f[d] = force.component(d);
-  for (int k = 0; k < X.cols(); ++k) {
-    const MarkerStencil<D> st(kernel, g, X.col(k));
+  for (std::size_t k = 0; k < stencils.size(); ++k) {
     std::array<double, D> amount{};
     for (int d = 0; d < D; ++d) amount[d] = F(d, k) * measure(k) * inv_hd;
-    if constexpr (D == 2) {
-      for (int b = 0; b < n; ++b) {
-        const int j = g.wrap(st.first[1] + b, 1);
-        for (int a = 0; a < n; ++a) {
-          const std::size_t idx = g.index(g.wrap(st.first[0] + a, 0), j);
-          const double w = st.w[0][a] * st.w[1][b];
-          for (int d = 0; d < D; ++d) f[d][idx] += w * amount[d];
-        }
-      }
-    } else {
-      for (int c = 0; c < n; ++c) {
-        const int kk = g.wrap(st.first[2] + c, 2);
-        for (int b = 0; b < n; ++b) {
-          const int j = g.wrap(st.first[1] + b, 1);
-          for (int a = 0; a < n; ++a) {
-            const std::size_t idx = g.index(g.wrap(st.first[0] + a, 0), j, kk);
-            const double w = st.w[0][a] * st.w[1][b] * st.w[2][c];
-            for (int d = 0; d < D; ++d) f[d][idx] += w * amount[d];
-          }
-        }
-      }
-    }
+    stencils.for_each_node(k, [&](std::size_t idx, double w) {
+      for (int d = 0; d < D; ++d) f[d][idx] += w * amount[d];
+    });
   }
 }
 
 /// U_k = sum_x u(x) delta_h(x - X_k) h^D for every marker.
 template <int D>
-void interpolate(const DeltaKernel& kernel, const VectorField<D>& velocity, const Points<D>& X, Points<D>& U) {
-  const Grid<D>& g = velocity.grid();
-  const int n = kernel.support;
-  U.resize(D, X.cols());
+void interpolate(const Stencils<D>& stencils, const VectorField<D>& velocity, Points<D>& U) {
+  U.resize(D, static_cast<Eigen::Index>(stencils.size()));
   std::array<const double*, D> u{};
   for (int d = 0; d < D; ++d) u[d] = velocity.component(d);
-  const int markers = static_cast<int>(X.cols());
+  const int markers = static_cast<int>(stencils.size());
 #pragma omp parallel for schedule(static)
   for (int k = 0; k < markers; ++k) {
-    const MarkerStencil<D> st(kernel, g, X.col(k));
     std::array<double, D> sum{};
-    if constexpr (D == 2) {
-      for (int b = 0; b < n; ++b) {
-        const int j = g.wrap(st.first[1] + b, 1);
-        for (int a = 0; a < n; ++a) {
-          const std::size_t idx = g.index(g.wrap(st.first[0] + a, 0), j);
-          const double w = st.w[0][a] * st.w[1][b];
-          for (int d = 0; d < D; ++d) sum[d] += w * u[d][idx];
-        }
-      }
-    } else {
-      for (int c = 0; c < n; ++c) {
-        const int kk = g.wrap(st.first[2] + c, 2);
-        for (int b = 0; b < n; ++b) {
-          const int j = g.wrap(st.first[1] + b, 1);
-          for (int a = 0; a < n; ++a) {
-            const std::size_t idx = g.index(g.wrap(st.first[0] + a, 0), j, kk);
-            const double w = st.w[0][a] * st.w[1][b] * st.w[2][c];
-            for (int d = 0; d < D; ++d) sum[d] += w * u[d][idx];
-          }
-        }
-      }
-    }
+    stencils.for_each_node(k, [&](std::size_t idx, double w) {
+      for (int d = 0; d < D; ++d) sum[d] += w * u[d][idx];
+    });
     for (int d = 0; d < D; ++d) U(d, k) = sum[d];
   }
+}
+
+/// Position-based forms: build the stencils, then spread or interpolate.
+template <int D>
+void spread(const DeltaKernel& kernel, const Points<D>& X, const Points<D>& F, const Eigen::VectorXd& measure,
+            VectorField<D>& force) {
+  spread(Stencils<D>(kernel, force.grid(), X), F, measure, force);
+}
+
+template <int D>
+void interpolate(const DeltaKernel& kernel, const VectorField<D>& velocity, const Points<D>& X, Points<D>& U) {
+  interpolate(Stencils<D>(kernel, velocity.grid(), X), velocity, U);
 }
 
 }  // namespace vpump

@@ -22,6 +22,16 @@ struct DeltaKernel {
   /// first index and the `support` weights phi(s - i).
   void weights(double s, int& first, double* w) const {
     first = static_cast<int>(std::floor(s - 0.5 * support)) + 1;
+    if (kind == KernelKind::cosine4) {
+      // The four cosines are cos(theta - a pi/2): one sincos gives all of them.
+      const double theta = 1.5707963267948966 * (s - first);
+      const double c = std::cos(theta), sn = std::sin(theta);
+      w[0] = 0.25 * (1.0 + c);
+      w[1] = 0.25 * (1.0 + sn);
+      w[2] = 0.25 * (1.0 - c);
+      w[3] = 0.25 * (1.0 - sn);
+      return;
+    }
     for (int a = 0; a < support; ++a) w[a] = phi(s - (first + a));
   }
 };

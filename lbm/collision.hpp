@@ -24,8 +24,8 @@ struct NodeMoments {
 template <class L>
 inline void equilibrium(double rho, const std::array<double, 3>& u, std::array<double, L::Q>& feq) {
   const double usq = u[0] * u[0] + u[1] * u[1] + u[2] * u[2];
-  for (int q = 0; q < L::Q; ++q) {
-    const double cu = L::c[q][0] * u[0] + L::c[q][1] * u[1] + L::c[q][2] * u[2];
+  _Pragma("GCC unroll 19") for (int q = 0; q < L::Q; ++q) {
+    const double cu = cr<L>[q][0] * u[0] + cr<L>[q][1] * u[1] + cr<L>[q][2] * u[2];
     feq[q] = L::w[q] * rho * (1.0 + 3.0 * cu + 4.5 * cu * cu - 1.5 * usq);
   }
 }
@@ -35,9 +35,9 @@ inline void equilibrium(double rho, const std::array<double, 3>& u, std::array<d
 template <class L>
 inline void guo_source(const std::array<double, 3>& u, const std::array<double, 3>& F, std::array<double, L::Q>& S) {
   const double uF = u[0] * F[0] + u[1] * F[1] + u[2] * F[2];
-  for (int q = 0; q < L::Q; ++q) {
-    const double cu = L::c[q][0] * u[0] + L::c[q][1] * u[1] + L::c[q][2] * u[2];
-    const double cF = L::c[q][0] * F[0] + L::c[q][1] * F[1] + L::c[q][2] * F[2];
+  _Pragma("GCC unroll 19") for (int q = 0; q < L::Q; ++q) {
+    const double cu = cr<L>[q][0] * u[0] + cr<L>[q][1] * u[1] + cr<L>[q][2] * u[2];
+    const double cF = cr<L>[q][0] * F[0] + cr<L>[q][1] * F[1] + cr<L>[q][2] * F[2];
     S[q] = L::w[q] * (3.0 * (cF - uF) + 9.0 * cu * cF);
   }
 }
@@ -51,7 +51,7 @@ struct BGK {
     equilibrium<L>(m.rho, m.u, feq);
     guo_source<L>(m.u, m.F, S);
     const double omega = 1.0 / tau, pref = 1.0 - 0.5 * omega;
-    for (int q = 0; q < L::Q; ++q) f[q] += -omega * (f[q] - feq[q]) + pref * S[q];
+    _Pragma("GCC unroll 19") for (int q = 0; q < L::Q; ++q) f[q] += -omega * (f[q] - feq[q]) + pref * S[q];
   }
 };
 
@@ -67,7 +67,7 @@ struct TRT {
     equilibrium<L>(m.rho, m.u, feq);
     guo_source<L>(m.u, m.F, S);
     const double wp = 1.0 / tau, wm = 1.0 / tau_minus();
-    for (int q = 0; q < L::Q; ++q) {
+    _Pragma("GCC unroll 19") for (int q = 0; q < L::Q; ++q) {
       const int o = L::opp[q];
       const double fp = 0.5 * (f[q] + f[o]), fm = 0.5 * (f[q] - f[o]);
       const double ep = 0.5 * (feq[q] + feq[o]), em = 0.5 * (feq[q] - feq[o]);
@@ -95,19 +95,19 @@ struct Regularized {
     equilibrium<L>(m.rho, m.u, feq);
     guo_source<L>(m.u, m.F, S);
     double pi[3][3] = {};
-    for (int q = 0; q < L::Q; ++q) {
+    _Pragma("GCC unroll 19") for (int q = 0; q < L::Q; ++q) {
       const double neq = f[q] - feq[q];
       for (int a = 0; a < L::D; ++a)
-        for (int b = a; b < L::D; ++b) pi[a][b] += L::c[q][a] * L::c[q][b] * neq;
+        for (int b = a; b < L::D; ++b) pi[a][b] += cr<L>[q][a] * cr<L>[q][b] * neq;
     }
     for (int a = 0; a < L::D; ++a)
       for (int b = a; b < L::D; ++b) pi[a][b] += 0.5 * (m.u[a] * m.F[b] + m.F[a] * m.u[b]);
     const double keep = 1.0 - 1.0 / tau, pref = 0.5;
-    for (int q = 0; q < L::Q; ++q) {
+    _Pragma("GCC unroll 19") for (int q = 0; q < L::Q; ++q) {
       double qpi = 0.0;  // Q_q : Pi, using the symmetry of Pi
       for (int a = 0; a < L::D; ++a) {
-        qpi += (L::c[q][a] * L::c[q][a] - L::cs2) * pi[a][a];
-        for (int b = a + 1; b < L::D; ++b) qpi += 2.0 * L::c[q][a] * L::c[q][b] * pi[a][b];
+        qpi += (cr<L>[q][a] * cr<L>[q][a] - L::cs2) * pi[a][a];
+        for (int b = a + 1; b < L::D; ++b) qpi += 2.0 * cr<L>[q][a] * cr<L>[q][b] * pi[a][b];
       }
       f[q] = feq[q] + keep * L::w[q] * 4.5 * qpi + pref * S[q];
     }

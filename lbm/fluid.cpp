@@ -27,11 +27,14 @@ std::string collision_name(CollisionKind kind) {
 
 template <class L>
 Fluid<L>::Fluid(const Grid<D>& grid, CollisionParams collision)
-    : grid_(grid), collision_(collision), force_(grid), rho_(grid, 1.0), u_(grid) {
-  for (int q = 0; q < Q; ++q) {
-    f_[q].assign(grid.storage_size(), 0.0);
-    f_next_[q].assign(grid.storage_size(), 0.0);
-  }
+    : grid_(grid),
+      collision_(collision),
+      stride_(padded_stride(grid.storage_size())),
+      f_(Q * stride_, 0.0),
+      f_next_(Q * stride_, 0.0),
+      force_(grid),
+      rho_(grid, 1.0),
+      u_(grid) {
   initialize_at_rest();
 }
 
@@ -62,7 +65,7 @@ void Fluid<L>::initialize(const ScalarField<D>& rho, const VectorField<D>& u) {
         for (int d = 0; d < D; ++d) v[d] = u.component(d)[idx];
         std::array<double, Q> feq;
         equilibrium<L>(rho.component(0)[idx], v, feq);
-        for (int q = 0; q < Q; ++q) f_[q][idx] = feq[q];
+        _Pragma("GCC unroll 19") for (int q = 0; q < Q; ++q) f_[q * stride_ + idx] = feq[q];
       }
   update_macroscopic();
 }
@@ -74,19 +77,34 @@ void Fluid<L>::collide_stream_with(const C& collision) {
   const int rows = e.ny * e.nz;
   std::array<const double*, D> force{};
   for (int d = 0; d < D; ++d) force[d] = force_.component(d);
+  std::array<const double*, Q> src{};
+  std::array<double*, Q> dst{};
+  _Pragma("GCC unroll 19") for (int q = 0; q < Q; ++q) {
+    src[q] = f_.data() + q * stride_;
+    dst[q] = f_next_.data() + q * stride_;
+  }
 #pragma omp parallel for schedule(static)
   for (int row = 0; row < rows; ++row) {
     const int j = row % e.ny, k = row / e.ny;
+    // Storage index of x = 0 in the destination row of each population; x
+    // is contiguous, so only the first and last node of a row wrap in x.
+    std::array<std::size_t, Q> dest_row{};
+    _Pragma("GCC unroll 19") for (int q = 0; q < Q; ++q) {
+      const int jj = grid_.wrap(j + L::c[q][1], 1);
+      const int kk = D == 3 ? grid_.wrap(k + L::c[q][2], D - 1) : 0;
+      dest_row[q] = grid_.index(0, jj, kk);
+    }
+    const std::size_t base = grid_.index(0, j, k);
     for (int i = 0; i < e.nx; ++i) {
-      const std::size_t idx = grid_.index(i, j, k);
+      const std::size_t idx = base + i;
       std::array<double, Q> f;
       NodeMoments m;
       double rho = 0.0;
       std::array<double, 3> mom{};
-      for (int q = 0; q < Q; ++q) {
-        f[q] = f_[q][idx];
+      _Pragma("GCC unroll 19") for (int q = 0; q < Q; ++q) {
+        f[q] = src[q][idx];
         rho += f[q];
-        for (int d = 0; d < D; ++d) mom[d] += L::c[q][d] * f[q];
+        for (int d = 0; d < D; ++d) mom[d] += cr<L>[q][d] * f[q];
       }
       m.rho = rho;
       for (int d = 0; d < D; ++d) {
@@ -94,11 +112,10 @@ void Fluid<L>::collide_stream_with(const C& collision) {
         m.u[d] = (mom[d] + 0.5 * m.F[d]) / rho;
       }
       collision.template apply<L>(f, m);
-      for (int q = 0; q < Q; ++q) {
-        const int ii = grid_.wrap(i + L::c[q][0], 0);
-        const int jj = grid_.wrap(j + L::c[q][1], 1);
-        const int kk = D == 3 ? grid_.wrap(k + L::c[q][2], D - 1) : 0;
-        f_next_[q][grid_.index(ii, jj, kk)] = f[q];
+      const bool edge = i == 0 || i == e.nx - 1;
+      _Pragma("GCC unroll 19") for (int q = 0; q < Q; ++q) {
+        const int ii = edge ? grid_.wrap(i + L::c[q][0], 0) : i + L::c[q][0];
+        dst[q][dest_row[q] + ii] = f[q];
       }
     }
   }
@@ -126,10 +143,10 @@ void Fluid<L>::update_macroscopic() {
       const std::size_t idx = grid_.index(i, j, k);
       double rho = 0.0;
       std::array<double, 3> mom{};
-      for (int q = 0; q < Q; ++q) {
-        const double fq = f_[q][idx];
+      _Pragma("GCC unroll 19") for (int q = 0; q < Q; ++q) {
+        const double fq = f_[q * stride_ + idx];
         rho += fq;
-        for (int d = 0; d < D; ++d) mom[d] += L::c[q][d] * fq;
+        for (int d = 0; d < D; ++d) mom[d] += cr<L>[q][d] * fq;
       }
       rho_out[idx] = rho;
       for (int d = 0; d < D; ++d) u_.component(d)[idx] = (mom[d] + 0.5 * force_.component(d)[idx]) / rho;

@@ -60,7 +60,7 @@ class Fluid {
   /// max |u| over the nodes (lattice units).
   [[nodiscard]] double max_speed() const;
   /// Population q at storage index idx (for tests and checkpoints).
-  [[nodiscard]] double population(int q, std::size_t idx) const { return f_[q][idx]; }
+  [[nodiscard]] double population(int q, std::size_t idx) const { return f_[q * stride_ + idx]; }
 
  private:
   template <class C>
@@ -68,7 +68,9 @@ class Fluid {
 
   Grid<D> grid_;
   CollisionParams collision_;
-  std::array<std::vector<double>, Q> f_, f_next_;
+  // Q populations in one allocation each, population q at q * stride_.
+  std::size_t stride_ = 0;
+  std::vector<double> f_, f_next_;
   VectorField<D> force_;
   ScalarField<D> rho_;
   VectorField<D> u_;

@@ -34,6 +34,15 @@ struct D3Q19 {
   static constexpr std::array<int, Q> opp{0, 2, 1, 4, 3, 6, 5, 8, 7, 10, 9, 12, 11, 14, 13, 16, 15, 18, 17};
 };
 
+/// The velocities as doubles, so kernels multiply without int conversions.
+template <class L>
+inline constexpr auto cr = [] {
+  std::array<std::array<double, 3>, L::Q> out{};
+  for (int q = 0; q < L::Q; ++q)
+    for (int a = 0; a < 3; ++a) out[q][a] = L::c[q][a];
+  return out;
+}();
+
 template <class L>
 concept Lattice = requires {
   { L::D } -> std::convertible_to<int>;

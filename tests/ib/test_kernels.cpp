@@ -16,6 +16,7 @@ Moments moments(const DeltaKernel& k, double s) {
   double w[max_kernel_support];
   k.weights(s, first, w);
   for (int a = 0; a < k.support; ++a) {
+    EXPECT_NEAR(w[a], k.phi(s - (first + a)), 1e-15) << k.name() << ": fast weights differ from phi";
     m.sum += w[a];
     m.first += (s - (first + a)) * w[a];
     m.squares += w[a] * w[a];

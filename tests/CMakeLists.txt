@@ -17,4 +17,5 @@ vpump_test(test_lbm lbm/test_lattice.cpp lbm/test_units.cpp lbm/test_validation.
 vpump_test(test_output output/test_output.cpp)
 vpump_test(test_apps apps/test_bad_input.cpp apps/test_run.cpp)
 target_link_libraries(test_output PRIVATE ${VTK_LIBRARIES} PkgConfig::HDF5)
+target_link_libraries(test_apps PRIVATE ${VTK_LIBRARIES})
 add_dependencies(test_apps vpump_lbm)

@@ -7,6 +7,13 @@
 #include "apps/app_test_util.hpp"
 #include "output/series.hpp"
 
+#include <vtkImageData.h>
+#include <vtkPointData.h>
+#include <vtkPolyData.h>
+#include <vtkSmartPointer.h>
+#include <vtkXMLImageDataReader.h>
+#include <vtkXMLPolyDataReader.h>
+
 using namespace vpump::test;
 
 TEST(LbmRun, ShortTank2DRunWritesAConsistentRunFolder) {
@@ -40,6 +47,20 @@ TEST(LbmRun, ShortTank2DRunWritesAConsistentRunFolder) {
   EXPECT_TRUE(std::filesystem::exists(out / "fields/tank2d.pvd"));
   EXPECT_TRUE(std::filesystem::exists(out / "fields/fluid_000002.vti"));
   EXPECT_TRUE(std::filesystem::exists(out / "fields/markers_000002.vtp"));
+
+  // The fields read back with VTK's readers and hold the named arrays.
+  auto reader = vtkSmartPointer<vtkXMLImageDataReader>::New();
+  reader->SetFileName((out / "fields/fluid_000002.vti").c_str());
+  reader->Update();
+  vtkImageData* img = reader->GetOutput();
+  EXPECT_EQ(img->GetNumberOfPoints(), 256 * 64);
+  for (const char* name : {"velocity", "pressure", "vorticity"})
+    EXPECT_NE(img->GetPointData()->GetArray(name), nullptr) << name;
+  auto markers = vtkSmartPointer<vtkXMLPolyDataReader>::New();
+  markers->SetFileName((out / "fields/markers_000002.vtp").c_str());
+  markers->Update();
+  EXPECT_EQ(markers->GetOutput()->GetNumberOfPoints(), 2 * 342 + 2352);
+  EXPECT_EQ(markers->GetOutput()->GetNumberOfLines(), 3);
 
   // config.resolved.ini reproduces the run's configuration.
   const auto again = scratch_dir("short_run_again");

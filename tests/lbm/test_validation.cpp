@@ -5,6 +5,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <cstdio>
 #include <numbers>
 
 #include <omp.h>
@@ -90,7 +91,8 @@ class CollisionTest : public ::testing::TestWithParam<CollisionKind> {};
 TEST_P(CollisionTest, KolmogorovFlowConvergesAtSecondOrder) {
   const double e16 = kolmogorov_error(GetParam(), 16), e32 = kolmogorov_error(GetParam(), 32),
                e64 = kolmogorov_error(GetParam(), 64);
-  RecordProperty("errors", std::to_string(e16) + " " + std::to_string(e32) + " " + std::to_string(e64));
+  std::printf("Kolmogorov %s: L2 errors %.3e %.3e %.3e at N = 16 32 64, orders %.2f %.2f\n",
+              collision_name(GetParam()).c_str(), e16, e32, e64, order(e16, e32), order(e32, e64));
   EXPECT_LT(e16, 0.05);
   EXPECT_GT(order(e16, e32), 1.8) << e16 << " " << e32;
   EXPECT_GT(order(e32, e64), 1.8) << e32 << " " << e64;
@@ -100,6 +102,8 @@ TEST_P(CollisionTest, TaylorGreenDecayConvergesAtSecondOrder) {
   double drift = 1.0;
   const double e16 = taylor_green_error(GetParam(), 16), e32 = taylor_green_error(GetParam(), 32),
                e64 = taylor_green_error(GetParam(), 64, &drift);
+  std::printf("Taylor-Green %s: L2 errors %.3e %.3e %.3e at N = 16 32 64, orders %.2f %.2f, mass drift %.1e\n",
+              collision_name(GetParam()).c_str(), e16, e32, e64, order(e16, e32), order(e32, e64), drift);
   EXPECT_LT(e16, 0.05);
   EXPECT_GT(order(e16, e32), 1.8) << e16 << " " << e32;
   EXPECT_GT(order(e32, e64), 1.8) << e32 << " " << e64;

@@ -95,7 +95,8 @@ void Fluid<L>::collide_stream_with(const C& collision) {
       dest_row[q] = grid_.index(0, jj, kk);
     }
     const std::size_t base = grid_.index(0, j, k);
-    for (int i = 0; i < e.nx; ++i) {
+    // One node: gather its populations, collide, push them to the neighbours.
+    auto node = [&](int i, bool edge) __attribute__((always_inline)) {
       const std::size_t idx = base + i;
       std::array<double, Q> f;
       NodeMoments m;
@@ -112,12 +113,16 @@ void Fluid<L>::collide_stream_with(const C& collision) {
         m.u[d] = (mom[d] + 0.5 * m.F[d]) / rho;
       }
       collision.template apply<L>(f, m);
-      const bool edge = i == 0 || i == e.nx - 1;
       _Pragma("GCC unroll 19") for (int q = 0; q < Q; ++q) {
         const int ii = edge ? grid_.wrap(i + L::c[q][0], 0) : i + L::c[q][0];
         dst[q][dest_row[q] + ii] = f[q];
       }
-    }
+    };
+    node(0, true);
+    // The interior of the row: contiguous loads and stores, vectorised across nodes.
+#pragma omp simd
+    for (int i = 1; i < e.nx - 1; ++i) node(i, false);
+    if (e.nx > 1) node(e.nx - 1, true);
   }
   std::swap(f_, f_next_);
 }

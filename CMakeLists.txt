@@ -40,6 +40,7 @@ add_subdirectory(core)
 add_subdirectory(geometry)
 add_subdirectory(ib)
 add_subdirectory(lbm)
+add_subdirectory(spectral)
 add_subdirectory(output)
 add_subdirectory(apps)
 

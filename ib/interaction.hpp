@@ -30,9 +30,12 @@ template <int D>
 class Stencils {
  public:
   Stencils() = default;
-  Stencils(const DeltaKernel& kernel, const Grid<D>& grid, const Points<D>& X) { update(kernel, grid, X); }
+  /// `offset` places the field's node 0 at offset * h (a MAC component sits half a cell off).
+  Stencils(const DeltaKernel& kernel, const Grid<D>& grid, const Points<D>& X, std::array<double, D> offset = {}) {
+    update(kernel, grid, X, offset);
+  }
 
-  void update(const DeltaKernel& kernel, const Grid<D>& grid, const Points<D>& X) {
+  void update(const DeltaKernel& kernel, const Grid<D>& grid, const Points<D>& X, std::array<double, D> offset = {}) {
     support_ = kernel.support;
     grid_ = grid;
     stencils_.resize(X.cols());
@@ -42,7 +45,7 @@ class Stencils {
       MarkerStencil<D>& st = stencils_[k];
       for (int d = 0; d < D; ++d) {
         int first = 0;
-        kernel.weights(X(d, k) / grid.h, first, st.w[d].data());
+        kernel.weights(X(d, k) / grid.h - offset[d], first, st.w[d].data());
         for (int a = 0; a < support_; ++a) st.node[d][a] = grid.wrap(first + a, d);
       }
     }
@@ -104,6 +107,54 @@ void interpolate(const Stencils<D>& stencils, const VectorField<D>& velocity, Po
     });
     for (int d = 0; d < D; ++d) U(d, k) = sum[d];
   }
+}
+
+/// Component a of F spread onto one scalar grid (a MAC component) with its own stencils.
+template <int D>
+void spread_component(const Stencils<D>& stencils, const Points<D>& F, int a, const Eigen::VectorXd& measure,
+                      double* field) {
+  const double inv_hd = 1.0 / std::pow(stencils.grid().h, D);
+  for (std::size_t k = 0; k < stencils.size(); ++k) {
+    const double amount = F(a, k) * measure(k) * inv_hd;
+    stencils.for_each_node(k, [&](std::size_t idx, double w) { field[idx] += w * amount; });
+  }
+}
+
+/// U(a, k) = sum_x u(x) delta_h(x - X_k) h^D on one scalar grid.
+template <int D>
+void interpolate_component(const Stencils<D>& stencils, const double* field, int a, Points<D>& U) {
+  const int markers = static_cast<int>(stencils.size());
+#pragma omp parallel for schedule(static)
+  for (int k = 0; k < markers; ++k) {
+    double sum = 0.0;
+    stencils.for_each_node(k, [&](std::size_t idx, double w) { sum += w * field[idx]; });
+    U(a, k) = sum;
+  }
+}
+
+/// Stencils of the D components of a staggered (MAC) field: component a sits at
+/// x_a = i h and x_c = (i + 1/2) h for c != a.
+template <int D>
+struct MacStencils {
+  std::array<Stencils<D>, D> component;
+  void update(const DeltaKernel& kernel, const Grid<D>& grid, const Points<D>& X) {
+    for (int a = 0; a < D; ++a) {
+      std::array<double, D> offset{};
+      for (int c = 0; c < D; ++c) offset[c] = c == a ? 0.0 : 0.5;
+      component[a].update(kernel, grid, X, offset);
+    }
+  }
+};
+
+template <int D>
+void spread(const MacStencils<D>& st, const Points<D>& F, const Eigen::VectorXd& measure, VectorField<D>& force) {
+  for (int a = 0; a < D; ++a) spread_component(st.component[a], F, a, measure, force.component(a));
+}
+
+template <int D>
+void interpolate(const MacStencils<D>& st, const VectorField<D>& velocity, Points<D>& U) {
+  U.resize(D, static_cast<Eigen::Index>(st.component[0].size()));
+  for (int a = 0; a < D; ++a) interpolate_component(st.component[a], velocity.component(a), a, U);
 }
 
 /// Position-based forms: build the stencils, then spread or interpolate.

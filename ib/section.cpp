@@ -19,8 +19,8 @@ double wall_height(const Points<2>& X, const PointGroup& wall, double x) {
   return X(1, last);
 }
 
-double bilinear(const Grid<2>& g, const double* field, double x, double y) {
-  const double sx = x / g.h, sy = y / g.h;
+double bilinear(const Grid<2>& g, const double* field, double x, double y, double offset_x, double offset_y) {
+  const double sx = x / g.h - offset_x, sy = y / g.h - offset_y;
   const int i0 = static_cast<int>(std::floor(sx)), j0 = static_cast<int>(std::floor(sy));
   const double tx = sx - i0, ty = sy - j0;
   const int i1 = g.wrap(i0 + 1, 0), j1 = g.wrap(j0 + 1, 1);
@@ -29,9 +29,8 @@ double bilinear(const Grid<2>& g, const double* field, double x, double y) {
          (1 - tx) * ty * field[g.index(ia, j1)] + tx * ty * field[g.index(i1, j1)];
 }
 
-SectionSample measure_section(const FlowSection& section, const Points<2>& X, const VectorField<2>& velocity,
-                              const ScalarField<2>& pressure) {
-  const Grid<2>& g = velocity.grid();
+SectionSample measure_section(const FlowSection& section, const Points<2>& X, const Grid<2>& g, const double* u_x,
+                              const double* pressure, const SectionLayout& layout) {
   SectionSample s;
   s.y_lower = wall_height(X, section.lower, section.x);
   s.y_upper = wall_height(X, section.upper, section.x);
@@ -42,8 +41,8 @@ SectionSample measure_section(const FlowSection& section, const Points<2>& X, co
   double q = 0.0, p = 0.0;
   for (int m = 0; m < n; ++m) {
     const double y = s.y_lower + (m + 0.5) * dy;
-    q += bilinear(g, velocity.component(0), section.x, y);
-    p += bilinear(g, pressure.component(0), section.x, y);
+    q += bilinear(g, u_x, section.x, y, layout.flux_offset[0], layout.flux_offset[1]);
+    p += bilinear(g, pressure, section.x, y, layout.pressure_offset[0], layout.pressure_offset[1]);
   }
   s.flux = q * dy;
   s.pressure = p / n;

@@ -4,6 +4,8 @@
 //   P(t) = the mean of p over the same segment.
 // Wall ordinates come from linear interpolation along each wall fiber;
 // u_x and p are sampled bilinearly at the midpoints of intervals of at most h/4.
+#include <array>
+
 #include "core/grid.hpp"
 #include "geometry/structure.hpp"
 #include "geometry/tank2d.hpp"
@@ -21,10 +23,24 @@ struct SectionSample {
 /// its ends, the nearest end point's ordinate.
 double wall_height(const Points<2>& X, const PointGroup& wall, double x);
 
-/// Bilinear interpolation of a node field on the periodic grid.
-double bilinear(const Grid<2>& grid, const double* field, double x, double y);
+/// Bilinear interpolation of a field on the periodic grid whose node (i, j)
+/// sits at ((i + offset_x) h, (j + offset_y) h).
+double bilinear(const Grid<2>& grid, const double* field, double x, double y, double offset_x = 0.0,
+                double offset_y = 0.0);
 
-SectionSample measure_section(const FlowSection& section, const Points<2>& X, const VectorField<2>& velocity,
-                              const ScalarField<2>& pressure);
+/// Where a field's node 0 sits, in meshwidths: 0 for node fields; a MAC u_x
+/// sits at (0, 1/2) and a cell-centred pressure at (1/2, 1/2).
+struct SectionLayout {
+  std::array<double, 2> flux_offset{0.0, 0.0};
+  std::array<double, 2> pressure_offset{0.0, 0.0};
+};
+
+/// Q and P on the section. `u_x` and `p` are the raw fields (any units the caller scales).
+SectionSample measure_section(const FlowSection& section, const Points<2>& X, const Grid<2>& grid, const double* u_x,
+                              const double* p, const SectionLayout& layout = {});
+inline SectionSample measure_section(const FlowSection& section, const Points<2>& X, const VectorField<2>& velocity,
+                                     const ScalarField<2>& pressure) {
+  return measure_section(section, X, velocity.grid(), velocity.component(0), pressure.component(0));
+}
 
 }  // namespace vpump

@@ -77,3 +77,38 @@ TEST(Interaction, InterpolationIsExactForConstantsAndLinearKernelForLinears) {
     if (name != "cosine4") EXPECT_NEAR(U(1, 0), 1.0 + 0.5 * 1.37, 1e-13) << name;
   }
 }
+
+TEST(Interaction, MacSpreadAndInterpolateAreAdjoint) {
+  // The staggered components: each with its own offset stencils.
+  const Grid<2> g = test_grid<2>();
+  const DeltaKernel kernel = make_kernel("cosine4");
+  std::mt19937 rng(5);
+  std::uniform_real_distribution<double> uni(0.0, 1.0);
+  const int n = 40;
+  Points<2> X(2, n), F(2, n), U;
+  Eigen::VectorXd dA(n);
+  for (int k = 0; k < n; ++k) {
+    X(0, k) = uni(rng) * g.cells[0] * g.h;
+    X(1, k) = uni(rng) * g.cells[1] * g.h;
+    F(0, k) = uni(rng) - 0.5;
+    F(1, k) = uni(rng) - 0.5;
+    dA(k) = 0.02;
+  }
+  VectorField<2> u(g), f(g);
+  for (int d = 0; d < 2; ++d)
+    for (std::size_t i = 0; i < g.storage_size(); ++i) u.component(d)[i] = uni(rng) - 0.5;
+  MacStencils<2> st;
+  st.update(kernel, g, X);
+  spread(st, F, dA, f);
+  interpolate(st, u, U);
+  double grid_side = 0.0, marker_side = 0.0;
+  for (int d = 0; d < 2; ++d)
+    for (std::size_t i = 0; i < g.storage_size(); ++i) grid_side += f.component(d)[i] * u.component(d)[i] * g.h * g.h;
+  for (int k = 0; k < n; ++k) marker_side += (F(0, k) * U(0, k) + F(1, k) * U(1, k)) * dA(k);
+  EXPECT_NEAR(grid_side, marker_side, 1e-14);
+  // A constant field interpolates to itself on the shifted grids too.
+  VectorField<2> c(g, 1.5);
+  interpolate(st, c, U);
+  EXPECT_NEAR(U.minCoeff(), 1.5, 1e-14);
+  EXPECT_NEAR(U.maxCoeff(), 1.5, 1e-14);
+}

@@ -1,0 +1,160 @@
+#pragma once
+// The two coupled IB methods, on any Structure<D> and one drive. The fluid is
+// the only difference between them; the structure code is shared.
+//
+//  LbmCoupling<L> (spec/model.md §5), one step:
+//    interpolate_velocity(); move_markers(); compute_forces(); spread_forces(); lbm_step();
+//  SpectralCoupling<D> (Peskin 2002, §8, formally second order), one step:
+//    interpolate_velocity(u^n, X^n); move_markers(dt/2);        // X^{n+1/2}
+//    compute_forces(t + dt/2); spread_forces();                   // f^{n+1/2}
+//    fluid.half_step(f);  interpolate_velocity(u^{n+1/2}, X^{n+1/2});
+//    fluid.full_step(f);  move_markers(dt) from X^n;               // X^{n+1}
+#include <chrono>
+#include <functional>
+
+#include "core/grid.hpp"
+#include "geometry/structure.hpp"
+#include "ib/forces.hpp"
+#include "ib/interaction.hpp"
+#include "lbm/fluid.hpp"
+#include "lbm/units.hpp"
+#include "spectral/fluid.hpp"
+
+namespace vpump {
+
+/// Moves the tether targets to their positions at time t (the pump).
+template <int D>
+using TargetUpdate = std::function<void(double t, Points<D>& target)>;
+
+namespace detail {
+using Clock = std::chrono::steady_clock;
+inline double since(Clock::time_point t0) { return std::chrono::duration<double>(Clock::now() - t0).count(); }
+}  // namespace detail
+
+template <class L>
+class LbmCoupling {
+ public:
+  static constexpr int D = L::D;
+  LbmCoupling(Structure<D>& structure, const Grid<D>& grid, const lbm::UnitConverter& units,
+              lbm::CollisionParams collision, const DeltaKernel& kernel, TargetUpdate<D> drive)
+      : s_(structure), units_(units), kernel_(kernel), drive_(std::move(drive)), fluid_(grid, [&] {
+          collision.tau = units.tau();
+          return collision;
+        }()) {
+    stencils_.update(kernel_, grid, s_.position);
+  }
+
+  void step() {
+    const auto t0 = detail::Clock::now();
+    interpolate_velocity();
+    move_markers();
+    compute_forces();
+    spread_forces();
+    ib_seconds_ += detail::since(t0);
+    lbm_step();
+    ++steps_;
+  }
+
+  [[nodiscard]] double time() const { return steps_ * units_.dt(); }
+  [[nodiscard]] long steps_done() const { return steps_; }
+  [[nodiscard]] double ib_seconds() const { return ib_seconds_; }
+  [[nodiscard]] const lbm::Fluid<L>& fluid() const { return fluid_; }
+  [[nodiscard]] const lbm::UnitConverter& units() const { return units_; }
+
+ private:
+  void interpolate_velocity() {
+    // The post-streaming Guo velocity (m + F/2)/rho of the last step.
+    interpolate(stencils_, fluid_.velocity(), velocity_);
+    velocity_ *= units_.velocity_to_physical(1.0);
+  }
+  void move_markers() {
+    s_.position += units_.dt() * velocity_;
+    // The new positions' weights serve this step's spreading and the next step's interpolation.
+    stencils_.update(kernel_, fluid_.grid(), s_.position);
+  }
+  void compute_forces() {
+    if (drive_) drive_(time() + units_.dt(), s_.target);
+    vpump::compute_forces(s_, force_);
+  }
+  void spread_forces() {
+    auto& f = fluid_.force();
+    f.fill(0.0);
+    force_ *= units_.force_density_to_lattice(1.0);
+    spread(stencils_, force_, s_.measure, f);
+  }
+  void lbm_step() { fluid_.step(); }
+
+  Structure<D>& s_;
+  lbm::UnitConverter units_;
+  DeltaKernel kernel_;
+  TargetUpdate<D> drive_;
+  lbm::Fluid<L> fluid_;
+  Stencils<D> stencils_;
+  Points<D> velocity_, force_;
+  long steps_ = 0;
+  double ib_seconds_ = 0.0;
+};
+
+template <int D>
+class SpectralCoupling {
+ public:
+  SpectralCoupling(Structure<D>& structure, const Grid<D>& grid, double rho, double nu, double dt,
+                   const DeltaKernel& kernel, TargetUpdate<D> drive)
+      : s_(structure), kernel_(kernel), drive_(std::move(drive)), fluid_(grid, rho, nu, dt), force_field_(grid) {
+    stencils_.update(kernel_, grid, s_.position);
+  }
+
+  void step() {
+    const double dt = fluid_.dt();
+    const auto t0 = detail::Clock::now();
+    interpolate_velocity(fluid_.velocity());
+    start_ = s_.position;
+    move_markers(0.5 * dt);
+    compute_forces(time() + 0.5 * dt);
+    spread_forces();
+    ib_seconds_ += detail::since(t0);
+    const VectorField<D>& u_half = fluid_.half_step(force_field_);
+    const auto t1 = detail::Clock::now();
+    interpolate_velocity(u_half);
+    ib_seconds_ += detail::since(t1);
+    fluid_.full_step(force_field_);
+    const auto t2 = detail::Clock::now();
+    s_.position = start_ + dt * velocity_;
+    stencils_.update(kernel_, fluid_.grid(), s_.position);
+    ib_seconds_ += detail::since(t2);
+    ++steps_;
+  }
+
+  [[nodiscard]] double time() const { return steps_ * fluid_.dt(); }
+  [[nodiscard]] long steps_done() const { return steps_; }
+  [[nodiscard]] double ib_seconds() const { return ib_seconds_; }
+  spectral::Fluid<D>& fluid() { return fluid_; }
+  [[nodiscard]] const spectral::Fluid<D>& fluid() const { return fluid_; }
+
+ private:
+  void interpolate_velocity(const VectorField<D>& u) { interpolate(stencils_, u, velocity_); }
+  void move_markers(double dt) {
+    s_.position += dt * velocity_;
+    stencils_.update(kernel_, fluid_.grid(), s_.position);
+  }
+  void compute_forces(double t) {
+    if (drive_) drive_(t, s_.target);
+    vpump::compute_forces(s_, force_);
+  }
+  void spread_forces() {
+    force_field_.fill(0.0);
+    spread(stencils_, force_, s_.measure, force_field_);
+  }
+
+  Structure<D>& s_;
+  DeltaKernel kernel_;
+  TargetUpdate<D> drive_;
+  spectral::Fluid<D> fluid_;
+  VectorField<D> force_field_;
+  MacStencils<D> stencils_;
+  Points<D> velocity_, force_, start_;
+  long steps_ = 0;
+  double ib_seconds_ = 0.0;
+};
+
+}  // namespace vpump

@@ -1,0 +1,7 @@
+// vpump_spectral: Peskin's FFT-based IB method, the reference solver (spec/interface.md).
+#include "apps/tank2d_run.hpp"
+
+int main(int argc, char** argv) {
+  return vpump::run_main("vpump_spectral", "vpump: valveless pumping with the spectral (FFT) immersed boundary method",
+                         argc, argv, vpump::run_spectral);
+}

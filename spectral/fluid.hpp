@@ -1,0 +1,96 @@
+#pragma once
+// The spectral reference fluid (spec/model.md §6): incompressible Navier-Stokes
+// on a periodic staggered (MAC) grid, with every linear operator diagonalised by
+// the FFT.
+//
+// Why MAC and not collocated: collocated central differences decouple odd and
+// even grid points, so the exact projection leaves a grid-scale checkerboard
+// free. It grows where the tube walls nearly touch (issue #3's peer report).
+// On the MAC grid the divergence D and gradient G are one-sided, and D G is the
+// compact 5-point (7-point in 3D) Laplacian. That Laplacian has no null space
+// but the constants, so there is no free checkerboard.
+//
+// Placement: component a of the velocity lives at x_a = i_a h and
+// x_c = (i_c + 1/2) h for c != a. The pressure lives at the cell centres
+// (i + 1/2) h.
+//
+// The time step is Peskin's (2002, §8) formally second-order midpoint scheme.
+// The fluid does its half of it:
+//   half_step(f): (u* - u^n)/(dt/2) + N(u^n)     = -grad p/rho + nu L u*            + f/rho
+//   full_step(f): (u^{n+1} - u^n)/dt + N(u^{n+1/2}) = -grad p/rho + nu L (u^n + u^{n+1})/2 + f/rho
+// with div u = 0 enforced by the exact discrete projection. N is the
+// skew-symmetric advection 1/2 [(u.grad) u + div(u u)], with central differences
+// and MAC averaging. The pressure comes from the projection's potential.
+#include <array>
+#include <complex>
+#include <memory>
+#include <vector>
+
+#include "core/grid.hpp"
+
+namespace vpump::spectral {
+
+template <int D>
+class Fluid {
+ public:
+  /// rho (g/cm^D), nu (cm^2/s), dt (s). The grid must have no halo.
+  Fluid(const Grid<D>& grid, double rho, double nu, double dt);
+  ~Fluid();
+  Fluid(const Fluid&) = delete;
+  Fluid& operator=(const Fluid&) = delete;
+
+  /// MAC velocity components (component a at its face positions), cm/s.
+  VectorField<D>& velocity() { return u_; }
+  [[nodiscard]] const VectorField<D>& velocity() const { return u_; }
+  /// Sets u and projects it onto the discretely divergence-free fields.
+  void set_velocity(const VectorField<D>& u);
+
+  /// The half step: u^{n+1/2} from u^n and the force density f^{n+1/2} (MAC
+  /// components, dyn/cm^D). Returns it without changing u^n.
+  const VectorField<D>& half_step(const VectorField<D>& force);
+  /// The full step: u^{n+1}, using the u^{n+1/2} of the last half_step.
+  void full_step(const VectorField<D>& force);
+
+  /// The pressure of the last projection, at cell centres, dyn/cm^D.
+  [[nodiscard]] const ScalarField<D>& pressure();
+  /// max over cells of |D u| (discrete divergence at the cell centres), 1/s.
+  [[nodiscard]] double max_divergence() const;
+  /// Velocity averaged to the nodes x = i h (for diagnostics and pictures), cm/s.
+  void velocity_at_nodes(VectorField<D>& out) const;
+  /// Pressure averaged to the nodes, dyn/cm^D.
+  void pressure_at_nodes(ScalarField<D>& out);
+  /// The 5-point (7-point) Laplacian symbol of mode k, 1/cm^2.
+  [[nodiscard]] double laplacian_symbol(const std::array<int, D>& k) const;
+  [[nodiscard]] double max_speed() const;
+  [[nodiscard]] const Grid<D>& grid() const { return grid_; }
+  [[nodiscard]] double dt() const { return dt_; }
+
+ private:
+  struct Plans;
+  /// out = the projected solution of (I - alpha nu L) out = u^n + dt_stage (f/rho - N(advecting)) [+ alpha nu L u^n],
+  /// alpha = dt_stage (backward Euler) or dt_stage/2 (Crank-Nicolson).
+  void advance(const VectorField<D>& advecting, const VectorField<D>& force, double dt_stage, bool crank_nicolson,
+               VectorField<D>& out);
+  void advection(const VectorField<D>& u, VectorField<D>& out) const;
+  void forward(const VectorField<D>& in, std::vector<std::complex<double>>* out);
+  void inverse(std::vector<std::complex<double>>* in, VectorField<D>& out);
+
+  Grid<D> grid_;
+  double rho_, nu_, dt_;
+  std::size_t modes_ = 0;  // r2c modes per field
+  VectorField<D> u_, u_half_, u_next_, rhs_, adv_;
+  ScalarField<D> pressure_;
+  bool pressure_valid_ = false;
+  double phi_scale_ = 0.0;
+  std::array<std::vector<std::complex<double>>, D> u_hat_, work_hat_;
+  std::vector<std::complex<double>> phi_hat_;
+  std::array<std::vector<std::complex<double>>, D> shift_;  // e^{i theta_a k_a} per mode, per direction
+  std::vector<double> lap_;                                  // Laplacian symbol per mode
+  mutable std::array<std::vector<double>, D> averaged_;      // u_b averaged to the a-faces (scratch)
+  std::unique_ptr<Plans> plans_;
+};
+
+extern template class Fluid<2>;
+extern template class Fluid<3>;
+
+}  // namespace vpump::spectral

@@ -1,0 +1,110 @@
+// The spectral MAC fluid: decay at the discrete operator's rate, and a velocity
+// that is discretely divergence-free to rounding after every step.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <numbers>
+#include <random>
+
+#include "spectral/fluid.hpp"
+
+using namespace vpump;
+
+namespace {
+constexpr double pi = std::numbers::pi;
+
+double l2(const VectorField<2>& u) {
+  double s = 0.0;
+  for (int a = 0; a < 2; ++a)
+    for (std::size_t i = 0; i < u.grid().size(); ++i) s += u.component(a)[i] * u.component(a)[i];
+  return std::sqrt(s);
+}
+
+Grid<2> box(int nx, int ny, double h) {
+  Grid<2> g;
+  g.cells = {nx, ny};
+  g.h = h;
+  return g;
+}
+}  // namespace
+
+TEST(SpectralFluid, TaylorGreenDecaysAtTheDiscreteOperatorsRate) {
+  // A mode with wavenumbers (1, 2): in the linear limit the midpoint scheme is
+  // Crank-Nicolson on the MAC Laplacian, so the amplitude ratio per step is
+  // g = (1 + a lam) / (1 - a lam), a = nu dt / 2, lam the 5-point symbol.
+  const Grid<2> g = box(32, 16, 0.1);
+  const double nu = 0.05, dt = 0.01, U = 1e-9;  // U tiny: advection is ~1e-9 of the decay
+  spectral::Fluid<2> fluid(g, 1.0, nu, dt);
+  VectorField<2> u(g), zero(g);
+  const double kx = 2 * pi / (32 * 0.1), ky = 2 * 2 * pi / (16 * 0.1);
+  for (int j = 0; j < 16; ++j)
+    for (int i = 0; i < 32; ++i) {
+      // Stream function psi = sin(kx x) sin(ky y) at the nodes; MAC curl gives u exactly divergence-free.
+      auto psi = [&](int ii, int jj) { return U * std::sin(kx * ii * g.h) * std::sin(ky * jj * g.h); };
+      // u_x at (i h, (j + 1/2) h) = (psi(i, j+1) - psi(i, j)) / h;  u_y at ((i + 1/2) h, j h) = -(psi(i+1, j) - psi(i, j)) / h.
+      u.component(0)[g.index(i, j)] = (psi(i, j + 1) - psi(i, j)) / g.h;
+      u.component(1)[g.index(i, j)] = -(psi(i + 1, j) - psi(i, j)) / g.h;
+    }
+  fluid.set_velocity(u);
+  const double e0 = l2(fluid.velocity());
+  const double lam = fluid.laplacian_symbol({1, 2});
+  const double a = 0.5 * nu * dt;
+  const double gain = (1 + a * lam) / (1 - a * lam);
+  const int steps = 200;
+  for (int n = 0; n < steps; ++n) {
+    fluid.half_step(zero);
+    fluid.full_step(zero);
+  }
+  const double ratio = l2(fluid.velocity()) / e0;
+  EXPECT_NEAR(ratio / std::pow(gain, steps), 1.0, 1e-8) << "ratio " << ratio;
+  // And the continuous rate exp(-nu |k|^2 t) differs by the operator's O(h^2) error only.
+  EXPECT_NEAR(ratio, std::exp(-nu * (kx * kx + ky * ky) * steps * dt), 0.02);
+  EXPECT_GT(std::abs(ratio - std::exp(-nu * (kx * kx + ky * ky) * steps * dt)), 1e-6);  // not the continuous rate
+}
+
+TEST(SpectralFluid, VelocityIsDivergenceFreeAfterEveryStep) {
+  const Grid<2> g = box(48, 24, 0.05);
+  spectral::Fluid<2> fluid(g, 1.0, 0.01, 0.002);
+  VectorField<2> u(g), f(g);
+  std::mt19937 rng(11);
+  std::uniform_real_distribution<double> uni(-1.0, 1.0);
+  for (int a = 0; a < 2; ++a)
+    for (std::size_t i = 0; i < g.size(); ++i) {
+      u.component(a)[i] = 5.0 * uni(rng);  // rough, strongly nonlinear
+      f.component(a)[i] = 100.0 * uni(rng);
+    }
+  fluid.set_velocity(u);
+  const double scale = fluid.max_speed() / g.h;
+  EXPECT_LT(fluid.max_divergence(), 1e-12 * scale);
+  for (int n = 0; n < 20; ++n) {
+    fluid.half_step(f);
+    fluid.full_step(f);
+    ASSERT_LT(fluid.max_divergence(), 1e-12 * scale) << "step " << n;
+  }
+  EXPECT_GT(fluid.max_speed(), 0.0);
+}
+
+TEST(SpectralFluid, PressureBalancesAGradientForce) {
+  // A force f = -grad phi (a pure gradient on the MAC grid) is balanced by the
+  // pressure p = -phi + const and leaves the fluid at rest.
+  const Grid<2> g = box(32, 32, 0.1);
+  spectral::Fluid<2> fluid(g, 1.0, 0.01, 0.01);
+  ScalarField<2> phi(g);
+  for (int j = 0; j < 32; ++j)
+    for (int i = 0; i < 32; ++i)
+      phi.component(0)[g.index(i, j)] = std::cos(2 * pi * (i + 0.5) / 32) * std::sin(4 * pi * (j + 0.5) / 32);
+  VectorField<2> f(g);
+  for (int j = 0; j < 32; ++j)
+    for (int i = 0; i < 32; ++i) {
+      const double c = phi.component(0)[g.index(i, j)];
+      f.component(0)[g.index(i, j)] = -(c - phi.component(0)[g.index(g.wrap(i - 1, 0), j)]) / g.h;
+      f.component(1)[g.index(i, j)] = -(c - phi.component(0)[g.index(i, g.wrap(j - 1, 1))]) / g.h;
+    }
+  fluid.half_step(f);
+  fluid.full_step(f);
+  EXPECT_LT(fluid.max_speed(), 1e-12);
+  const double* p = fluid.pressure().component(0);
+  double worst = 0.0;
+  for (std::size_t i = 0; i < g.size(); ++i) worst = std::max(worst, std::abs(p[i] + phi.component(0)[i]));
+  EXPECT_LT(worst, 1e-10);
+}

@@ -32,6 +32,7 @@ const Schema& vpump_schema() {
         .add("lbm.u_ref", "30", "reference speed for the Mach target, cm/s (measured peak ~27 cm/s at 2.15 Hz)")
         .add("lbm.trt_magic", "0.1875", "TRT magic parameter Lambda = (tau+ - 1/2)(tau- - 1/2)")
         .add("lbm.mach_limit", "0.2", "a run whose max Mach number exceeds this stops with exit 3")
+        .add("spectral.cfl_limit", "1", "a spectral run whose max CFL number u dt / h exceeds this stops with exit 3")
         .add("diagnostics.flux_x", "auto", "x (cm) of the flux section (tank2d); auto: the tube's right end")
         .add("diagnostics.sample_interval", "0.001", "s between samples written to series.h5")
         .add("diagnostics.check_interval", "10", "steps between the guards on Mach number and finiteness")

@@ -234,7 +234,8 @@ class SpectralSolver {
   static constexpr const char* program = "vpump_spectral";
 
   SpectralSolver(Config& c, const RunSettings& s, Tank2D& model)
-      : coupling_(model.structure, model.grid, s.density, s.viscosity / s.density, spectral_dt(c, s), s.kernel,
+      : cfl_limit_(c.positive("spectral.cfl_limit")),
+        coupling_(model.structure, model.grid, s.density, s.viscosity / s.density, spectral_dt(c, s), s.kernel,
                   [&model](double t, Points<2>& Z) { model.pump.update_targets(t, Z); }),
         node_u_(model.grid),
         node_p_(model.grid) {}
@@ -260,6 +261,9 @@ class SpectralSolver {
     const double cfl = f.max_speed() * f.dt() / f.grid().h;
     if (!std::isfinite(cfl)) throw NumericalError(fmt::format("t = {:.6g} s: the velocity is not finite", time()));
     max_cfl_ = std::max(max_cfl_, cfl);
+    if (cfl > cfl_limit_)
+      throw NumericalError(fmt::format("t = {:.6g} s: CFL number {:.3f} exceeds spectral.cfl_limit = {} (lower time.dt)",
+                                       time(), cfl, cfl_limit_));
     max_divergence_ = std::max(max_divergence_, f.max_divergence());
   }
   void snapshot(Snapshot& s) {
@@ -275,8 +279,9 @@ class SpectralSolver {
 
  private:
   static double spectral_dt(Config& c, const RunSettings& s) {
-    // The paper's step for tank2d (spec/model.md §6).
-    double dt = 0.00195;
+    // The paper's step, 0.00195 s (spec/model.md §6), blows up on tank2d at
+    // 512x128 (docs/spectral.md); 0.001 s is the largest step measured stable.
+    double dt = 0.001;
     if (c.is_auto("time.dt")) c.resolve("time.dt", exact(dt));
     else dt = c.positive("time.dt");
     if (dt > s.t_end) c.reject("time.dt", fmt::format("a step no longer than time.t_end = {} s", s.t_end));
@@ -290,6 +295,7 @@ class SpectralSolver {
     nodes_valid_ = true;
   }
 
+  double cfl_limit_;
   SpectralCoupling<2> coupling_;
   VectorField<2> node_u_;
   ScalarField<2> node_p_;

@@ -20,3 +20,9 @@ vpump_test(test_apps apps/test_bad_input.cpp apps/test_run.cpp)
 target_link_libraries(test_output PRIVATE ${VTK_LIBRARIES} PkgConfig::HDF5)
 target_link_libraries(test_apps PRIVATE ${VTK_LIBRARIES})
 add_dependencies(test_apps vpump_lbm)
+
+add_test(NAME vpump_compare.short_case
+         COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/apps/test_compare.py
+                 ${PROJECT_BINARY_DIR}/apps/vpump_compare ${PROJECT_SOURCE_DIR}/apps/tank2d.ini
+                 ${CMAKE_CURRENT_BINARY_DIR}/scratch_compare)
+set_tests_properties(vpump_compare.short_case PROPERTIES ENVIRONMENT OMP_NUM_THREADS=2 TIMEOUT 300)

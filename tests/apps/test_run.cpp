@@ -71,3 +71,20 @@ TEST(LbmRun, ShortTank2DRunWritesAConsistentRunFolder) {
   EXPECT_EQ(s2["net_flow"], s["net_flow"]);
   EXPECT_EQ(s2["steps"], s["steps"]);
 }
+
+TEST(LbmRun, OneAndTwoThreadsGiveTheSameBits) {
+  // Spreading runs markers in a fixed order and every reduction has a fixed
+  // order, so the whole coupled run is independent of the thread count.
+  std::vector<double> flux[2];
+  for (int threads = 1; threads <= 2; ++threads) {
+    const auto out = scratch_dir("threads_" + std::to_string(threads));
+    const auto o = run_command(shipped("tank2d.ini") +
+                               " --set 'domain.cells=256 64' --set time.t_end=0.1 --set pump.frequency=5"
+                               " --set output.field_interval=0 --threads " + std::to_string(threads) +
+                               " --out " + out.string());
+    ASSERT_EQ(o.status, 0) << o.err;
+    flux[threads - 1] = vpump::read_series((out / "series.h5").string(), "/flux");
+  }
+  ASSERT_GT(flux[0].size(), 50u);
+  EXPECT_EQ(flux[0], flux[1]);
+}

@@ -227,7 +227,7 @@ class LbmSolver {
   double max_mach_ = 0.0, max_mass_drift_ = 0.0;
 };
 
-/// The spectral side: Peskin's IB method on the MAC grid, the paper's dt by default.
+/// The spectral side: Peskin's IB method on the MAC grid (docs/spectral.md for its default dt).
 class SpectralSolver {
  public:
   static constexpr const char* name = "spectral";
@@ -280,8 +280,9 @@ class SpectralSolver {
  private:
   static double spectral_dt(Config& c, const RunSettings& s) {
     // The paper's step, 0.00195 s (spec/model.md §6), blows up on tank2d at
-    // 512x128 (docs/spectral.md); 0.001 s is the largest step measured stable.
-    double dt = 0.001;
+    // 512x128, and 0.001 s passes the CFL limit at 2.15 Hz after 27 s
+    // (docs/spectral.md); 0.0005 s is the default.
+    double dt = 0.0005;
     if (c.is_auto("time.dt")) c.resolve("time.dt", exact(dt));
     else dt = c.positive("time.dt");
     if (dt > s.t_end) c.reject("time.dt", fmt::format("a step no longer than time.t_end = {} s", s.t_end));

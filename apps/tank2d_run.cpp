@@ -279,6 +279,9 @@ class SpectralSolver {
 
  private:
   static double spectral_dt(Config& c, const RunSettings& s) {
+    // The real-to-complex transforms and the MAC symbols assume even cell counts.
+    if (s.model.cells[0] % 2 != 0 || s.model.cells[1] % 2 != 0)
+      c.reject("domain.cells", "even cell counts for vpump_spectral");
     // The paper's step, 0.00195 s (spec/model.md §6), blows up on tank2d at
     // 512x128, and 0.001 s passes the CFL limit at 2.15 Hz after 27 s
     // (docs/spectral.md); 0.0005 s is the default.

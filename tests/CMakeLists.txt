@@ -6,7 +6,7 @@ function(vpump_test name)
   target_link_libraries(${name} PRIVATE vpump_app GTest::gtest_main)
   target_include_directories(${name} PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
   target_compile_definitions(${name} PRIVATE VPUMP_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
-                             VPUMP_LBM_EXE="$<TARGET_FILE:vpump_lbm>")
+                             VPUMP_LBM_EXE="$<TARGET_FILE:vpump_lbm>" VPUMP_SPECTRAL_EXE="$<TARGET_FILE:vpump_spectral>")
   gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES ENVIRONMENT OMP_NUM_THREADS=2)
 endfunction()
 
@@ -19,7 +19,7 @@ vpump_test(test_spectral spectral/test_spectral.cpp)
 vpump_test(test_apps apps/test_bad_input.cpp apps/test_run.cpp)
 target_link_libraries(test_output PRIVATE ${VTK_LIBRARIES} PkgConfig::HDF5)
 target_link_libraries(test_apps PRIVATE ${VTK_LIBRARIES})
-add_dependencies(test_apps vpump_lbm)
+add_dependencies(test_apps vpump_lbm vpump_spectral)
 
 add_test(NAME vpump_compare.short_case
          COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/apps/test_compare.py

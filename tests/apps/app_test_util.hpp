@@ -14,8 +14,8 @@ struct Outcome {
   std::string err;
 };
 
-inline Outcome run_command(const std::string& args) {
-  const std::string cmd = std::string(VPUMP_LBM_EXE) + " " + args + " --quiet 2>&1 1>/dev/null";
+inline Outcome run_command(const std::string& args, const std::string& exe = VPUMP_LBM_EXE) {
+  const std::string cmd = exe + " " + args + " --quiet 2>&1 1>/dev/null";
   Outcome o;
   FILE* pipe = popen(cmd.c_str(), "r");
   std::array<char, 512> buf{};

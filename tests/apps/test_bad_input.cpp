@@ -73,3 +73,13 @@ TEST(BadInput, UnknownKeyInTheFileNamesTheLine) {
       << o.err;
   EXPECT_FALSE(std::filesystem::exists(out));
 }
+
+TEST(BadInput, SpectralSolverSharesTheContract) {
+  const auto out = scratch_dir("spectral_bad");
+  for (const std::string args : {"--set pump.freq=1", "--set 'domain.cells=132 33'", "--set spectral.cfl_limit=-1"}) {
+    const auto o = run_command(shipped("tank2d.ini") + " " + args + " --out " + out.string(), VPUMP_SPECTRAL_EXE);
+    EXPECT_EQ(o.status, 2) << args << ": " << o.err;
+    EXPECT_EQ(std::count(o.err.begin(), o.err.end(), '\n'), 1) << o.err;
+    EXPECT_FALSE(std::filesystem::exists(out));
+  }
+}

@@ -42,6 +42,11 @@ struct RunSettings {
   double field_interval = 0.0;
   std::string out;
 
+  /// Either solver's step, derived or given, must fit in the run.
+  void check_dt(const Config& c, double dt) const {
+    if (dt > t_end) c.reject("time.dt", fmt::format("a step no longer than time.t_end = {} s", t_end));
+  }
+
   static RunSettings from_config(Config& c, const std::string& out_option, const std::string& program) {
     RunSettings s;
     const std::string name = c.choice("model.name", {"tank2d", "loop3d"});
@@ -214,7 +219,7 @@ class LbmSolver {
     } else {
       dt = c.positive("time.dt");
     }
-    if (dt > s.t_end) c.reject("time.dt", fmt::format("a step no longer than time.t_end = {} s", s.t_end));
+    s.check_dt(c, dt);
     return dt;
   }
   [[nodiscard]] double mass_drift() const { return std::abs(coupling_.fluid().total_mass() - mass0_) / mass0_; }
@@ -288,7 +293,7 @@ class SpectralSolver {
     double dt = 0.0005;
     if (c.is_auto("time.dt")) c.resolve("time.dt", exact(dt));
     else dt = c.positive("time.dt");
-    if (dt > s.t_end) c.reject("time.dt", fmt::format("a step no longer than time.t_end = {} s", s.t_end));
+    s.check_dt(c, dt);
     return dt;
   }
   void update_nodes() {

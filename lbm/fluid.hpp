@@ -59,8 +59,6 @@ class Fluid {
   [[nodiscard]] double total_mass() const;
   /// max |u| over the nodes (lattice units).
   [[nodiscard]] double max_speed() const;
-  /// Population q at storage index idx (for tests and checkpoints).
-  [[nodiscard]] double population(int q, std::size_t idx) const { return f_[q * stride_ + idx]; }
 
  private:
   template <class C>

@@ -3,8 +3,10 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <cstdio>
 #include <numbers>
 #include <random>
+#include <vector>
 
 #include "spectral/fluid.hpp"
 
@@ -107,4 +109,111 @@ TEST(SpectralFluid, PressureBalancesAGradientForce) {
   double worst = 0.0;
   for (std::size_t i = 0; i < g.size(); ++i) worst = std::max(worst, std::abs(p[i] + phi.component(0)[i]));
   EXPECT_LT(worst, 1e-10);
+}
+
+namespace {
+/// The ABC (Beltrami) flow sampled on the 3D MAC faces. Each component varies
+/// only across its own face normal, so it is discretely divergence-free, and
+/// every term is a unit-wavenumber mode: one eigenvalue of the discrete Laplacian.
+VectorField<3> abc_flow(const Grid<3>& g, double U) {
+  VectorField<3> u(g);
+  const double k = 2 * pi / (g.cells[0] * g.h);
+  const double A = U, B = 0.8 * U, C = 0.6 * U;
+  for (int l = 0; l < g.cells[2]; ++l)
+    for (int j = 0; j < g.cells[1]; ++j)
+      for (int i = 0; i < g.cells[0]; ++i) {
+        // u_a lives at the node shifted by -h/2 along a: u_x at ((i - 1/2) h, j h, l h), and so on.
+        const double x = i * g.h, y = j * g.h, z = l * g.h;
+        u.component(0)[g.index(i, j, l)] = A * std::sin(k * z) + C * std::cos(k * y);
+        u.component(1)[g.index(i, j, l)] = B * std::sin(k * x) + A * std::cos(k * z);
+        u.component(2)[g.index(i, j, l)] = C * std::sin(k * y) + B * std::cos(k * x);
+      }
+  return u;
+}
+
+double l2(const VectorField<3>& u) {
+  double s = 0.0;
+  for (int a = 0; a < 3; ++a)
+    for (std::size_t i = 0; i < u.grid().size(); ++i) s += u.component(a)[i] * u.component(a)[i];
+  return std::sqrt(s);
+}
+}  // namespace
+
+TEST(SpectralFluid3D, BeltramiModeDecaysAtTheDiscreteOperatorsRate) {
+  Grid<3> g;
+  g.cells = {16, 16, 16};
+  g.h = 0.1;
+  const double nu = 0.05, dt = 0.01;
+  spectral::Fluid<3> fluid(g, 1.0, nu, dt);
+  fluid.set_velocity(abc_flow(g, 1e-9));  // linear limit
+  const double e0 = l2(fluid.velocity());
+  const double lam = fluid.laplacian_symbol({1, 0, 0});
+  const double a = 0.5 * nu * dt, gain = (1 + a * lam) / (1 - a * lam);
+  VectorField<3> zero(g);
+  const int steps = 100;
+  for (int n = 0; n < steps; ++n) {
+    fluid.half_step(zero);
+    fluid.full_step(zero);
+  }
+  EXPECT_NEAR(l2(fluid.velocity()) / e0 / std::pow(gain, steps), 1.0, 1e-8);
+}
+
+TEST(SpectralFluid3D, NonlinearBeltramiFlowConvergesAtSecondOrder) {
+  // At U = 1 (cell Reynolds number U h / nu up to 2) the advection is strong, but
+  // for the exact Beltrami flow it is a pure gradient that the projection removes.
+  // The discrete field must follow the decaying initial field, with an error that
+  // falls at second order in h (dt ~ h), and stay divergence-free.
+  std::vector<double> errors;
+  for (int N : {8, 16, 32}) {
+    Grid<3> g;
+    g.cells = {N, N, N};
+    g.h = 1.6 / N;
+    const double nu = 0.05, dt = 0.2 * g.h, t_end = 0.8;
+    spectral::Fluid<3> fluid(g, 1.0, nu, dt);
+    const VectorField<3> u0 = abc_flow(g, 1.0);
+    fluid.set_velocity(u0);
+    VectorField<3> zero(g);
+    const int steps = static_cast<int>(std::lround(t_end / dt));
+    for (int n = 0; n < steps; ++n) {
+      fluid.half_step(zero);
+      fluid.full_step(zero);
+    }
+    const double k = 2 * pi / 1.6, decay = std::exp(-nu * k * k * steps * dt);
+    double num = 0.0, den = 0.0;
+    for (int a = 0; a < 3; ++a)
+      for (std::size_t i = 0; i < g.size(); ++i) {
+        const double e = fluid.velocity().component(a)[i] - decay * u0.component(a)[i];
+        num += e * e;
+        den += decay * decay * u0.component(a)[i] * u0.component(a)[i];
+      }
+    errors.push_back(std::sqrt(num / den));
+    EXPECT_LT(fluid.max_divergence(), 1e-11 * fluid.max_speed() / g.h);
+  }
+  std::printf("Beltrami flow: relative L2 errors %.3e %.3e %.3e at N = 8 16 32, orders %.2f %.2f\n", errors[0],
+              errors[1], errors[2], std::log2(errors[0] / errors[1]), std::log2(errors[1] / errors[2]));
+  EXPECT_LT(errors[0], 0.1);
+  EXPECT_GT(std::log2(errors[0] / errors[1]), 1.7);
+  EXPECT_GT(std::log2(errors[1] / errors[2]), 1.7);
+}
+
+TEST(SpectralFluid3D, VelocityIsDivergenceFreeAfterEveryStep) {
+  Grid<3> g;
+  g.cells = {12, 16, 10};
+  g.h = 0.05;
+  spectral::Fluid<3> fluid(g, 1.0, 0.01, 0.002);
+  VectorField<3> u(g), f(g);
+  std::mt19937 rng(5);
+  std::uniform_real_distribution<double> uni(-1.0, 1.0);
+  for (int a = 0; a < 3; ++a)
+    for (std::size_t i = 0; i < g.size(); ++i) {
+      u.component(a)[i] = 5.0 * uni(rng);
+      f.component(a)[i] = 100.0 * uni(rng);
+    }
+  fluid.set_velocity(u);
+  const double scale = fluid.max_speed() / g.h;
+  for (int n = 0; n < 10; ++n) {
+    fluid.half_step(f);
+    fluid.full_step(f);
+    ASSERT_LT(fluid.max_divergence(), 1e-12 * scale) << "step " << n;
+  }
 }

@@ -34,6 +34,14 @@ const PointGroup& Structure<D>::add_fiber(const std::string& name, const Points<
   return groups.back();
 }
 
+template <int D>
+void Structure<D>::add_bend(int i, int j, int k, double c_b) {
+  const double ds = 0.5 * ((position.col(j) - position.col(i)).norm() + (position.col(k) - position.col(j)).norm());
+  bends.push_back({i, j, k, c_b / (ds * ds * ds)});
+  bend_rest.conservativeResize(D, static_cast<Eigen::Index>(bends.size()));
+  bend_rest.col(bend_rest.cols() - 1) = position.col(i) - 2.0 * position.col(j) + position.col(k);
+}
+
 template struct Structure<2>;
 template struct Structure<3>;
 

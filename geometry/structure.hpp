@@ -22,6 +22,17 @@ struct Link {
   double stiffness = 0.0;
 };
 
+/// One bending triplet of a fiber, i - j - k consecutive:
+/// E = 1/2 stiffness |(X_i - 2 X_j + X_k) - rest|^2, with stiffness = c_b / ds^3
+/// (the discrete 1/2 c_b Int |X_ss - X0_ss|^2 ds) and `rest` the initial second
+/// difference, so a fiber in its initial shape (curved or not) feels no force.
+struct Bend {
+  int i = 0;
+  int j = 0;
+  int k = 0;
+  double stiffness = 0.0;
+};
+
 /// A contiguous, named range of points, e.g. one tube wall.
 struct PointGroup {
   std::string name;
@@ -37,6 +48,8 @@ struct Structure {
   Eigen::VectorXd tether;    // c_t per point
   Eigen::VectorXd measure;   // ds (2D) or dr ds (3D) per point
   std::vector<Link> links;   // stretching
+  std::vector<Bend> bends;   // bending
+  Points<D> bend_rest;       // one column per bend: the initial X_i - 2 X_j + X_k
   std::vector<PointGroup> groups;
 
   [[nodiscard]] int size() const { return static_cast<int>(position.cols()); }
@@ -47,6 +60,10 @@ struct Structure {
   /// rest lengths. Returns the group.
   const PointGroup& add_fiber(const std::string& name, const Points<D>& points, double measure, double stretch,
                               double tether, bool closed);
+
+  /// Adds a bend over consecutive points i, j, k of one fiber, with
+  /// stiffness c_b / ds^3 where ds is the mean of the two rest spacings.
+  void add_bend(int i, int j, int k, double c_b);
 };
 
 extern template struct Structure<2>;

@@ -1,6 +1,10 @@
-// Tether and stretching forces equal minus the gradient of their discrete energy.
+// Tether, stretching and bending forces equal minus the gradient of their
+// discrete energy; bending restores (spec/model.md §1: -c_b X_ssss).
 #include <gtest/gtest.h>
 
+#include <cmath>
+#include <cstdio>
+#include <numbers>
 #include <random>
 
 #include "ib/forces.hpp"
@@ -20,6 +24,7 @@ Structure<D> random_fiber(bool closed) {
     if constexpr (D == 3) pts(2, k) = 0.1 * std::sin(3 * a);
   }
   s.add_fiber("ring", pts, 0.37, 120.0, 900.0, closed);
+  for (int k = 0; k < (closed ? n : n - 2); ++k) s.add_bend(k, (k + 1) % n, (k + 2) % n, 0.2);
   // Perturb away from the rest state; vary the per-point measure and tether.
   std::mt19937 rng(3);
   std::uniform_real_distribution<double> uni(-0.05, 0.05);
@@ -32,12 +37,18 @@ Structure<D> random_fiber(bool closed) {
   return s;
 }
 
+enum class Part { tether, stretch, bend };
+
 template <int D>
-void check_gradient(bool closed, bool tether) {
+void check_gradient(bool closed, Part part) {
   Structure<D> s = random_fiber<D>(closed);
   Points<D> F = Points<D>::Zero(D, s.size());
-  tether ? add_tether_force(s, F) : add_stretch_force(s, F);
-  auto energy = [&] { return tether ? tether_energy(s) : stretch_energy(s); };
+  if (part == Part::tether) add_tether_force(s, F);
+  if (part == Part::stretch) add_stretch_force(s, F);
+  if (part == Part::bend) add_bend_force(s, F);
+  auto energy = [&] {
+    return part == Part::tether ? tether_energy(s) : part == Part::stretch ? stretch_energy(s) : bend_energy(s);
+  };
   const double eps = 1e-6;
   double worst = 0.0, scale = 0.0;
   for (int k = 0; k < s.size(); ++k)
@@ -58,15 +69,72 @@ void check_gradient(bool closed, bool tether) {
 }  // namespace
 
 TEST(Forces, TetherIsMinusGradientOfItsEnergy) {
-  check_gradient<2>(false, true);
-  check_gradient<3>(true, true);
+  check_gradient<2>(false, Part::tether);
+  check_gradient<3>(true, Part::tether);
 }
 
 TEST(Forces, StretchIsMinusGradientOfItsEnergy) {
-  check_gradient<2>(false, false);
-  check_gradient<2>(true, false);
-  check_gradient<3>(true, false);
+  check_gradient<2>(false, Part::stretch);
+  check_gradient<2>(true, Part::stretch);
+  check_gradient<3>(true, Part::stretch);
 }
+
+TEST(Forces, BendIsMinusGradientOfItsEnergy) {
+  check_gradient<2>(false, Part::bend);
+  check_gradient<3>(false, Part::bend);
+  check_gradient<3>(true, Part::bend);
+}
+
+TEST(Forces, BendRestoresWithMinusCbXssss) {
+  // A straight periodic fiber along x (its rest shape), displaced to
+  // y = eps sin(k x): the force per unit length must approach
+  // -c_b d4y/dx4 = -c_b k^4 eps sin(k x), back towards the rest shape.
+  const double cb = 0.2, eps = 1e-3, k = 2 * std::numbers::pi;
+  double previous = 0.0;
+  for (int n : {32, 64}) {
+    const double ds = 1.0 / n;
+    Structure<3> s;
+    Points<3> pts = Points<3>::Zero(3, n);
+    for (int m = 0; m < n; ++m) pts(0, m) = m * ds;
+    s.add_fiber("line", pts, ds, 0.0, 0.0, false);
+    // Periodic bends (m, m+1, m+2 mod n) with the straight line's rest shape.
+    for (int m = 0; m < n; ++m) s.bends.push_back({m, (m + 1) % n, (m + 2) % n, cb / (ds * ds * ds)});
+    s.bend_rest = Points<3>::Zero(3, n);
+    for (int m = 0; m < n; ++m) s.position(1, m) = eps * std::sin(k * m * ds);
+    Points<3> F = Points<3>::Zero(3, n);
+    add_bend_force(s, F);
+    double worst = 0.0;
+    for (int m = 0; m < n; ++m) worst = std::max(worst, std::abs(F(1, m) + cb * std::pow(k, 4) * eps * std::sin(k * m * ds)));
+    const double rel = worst / (cb * std::pow(k, 4) * eps);
+    std::printf("bending force vs -c_b y_xxxx at n = %d: max relative error %.3e\n", n, rel);
+    EXPECT_LT(rel, 0.05);
+    if (previous > 0) EXPECT_GT(std::log2(previous / rel), 1.9) << previous << " " << rel;
+    previous = rel;
+  }
+}
+
+TEST(Forces, BendConservesMomentumRestoresAndVanishesInTheRestShape) {
+  Structure<3> s = random_fiber<3>(true);
+  Points<3> F = Points<3>::Zero(3, s.size());
+  add_bend_force(s, F);
+  Eigen::Vector3d total = Eigen::Vector3d::Zero();
+  for (int k = 0; k < s.size(); ++k) total += F.col(k) * s.measure(k);
+  EXPECT_LT(total.norm(), 1e-10 * F.cwiseAbs().maxCoeff());
+  const double e0 = bend_energy(s);
+  EXPECT_GT(e0, 0.0);
+  // A small step along the total force lowers the energy: the force restores.
+  Structure<3> moved = s;
+  for (int k = 0; k < s.size(); ++k) moved.position.col(k) += 1e-9 * F.col(k) * s.measure(k);
+  EXPECT_LT(bend_energy(moved), e0);
+  // A curved fiber built in its shape feels no force there.
+  Structure<3> r;
+  r.add_fiber("r", s.position, 0.2, 120.0, 900.0, true);
+  for (int k = 0; k < r.size(); ++k) r.add_bend(k, (k + 1) % r.size(), (k + 2) % r.size(), 0.2);
+  Points<3> G;
+  compute_forces(r, G);
+  EXPECT_LT(G.cwiseAbs().maxCoeff(), 1e-9);
+}
+
 
 TEST(Forces, StretchConservesMomentumAndVanishesAtRest) {
   Structure<2> s = random_fiber<2>(true);

@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <numbers>
 
 namespace vpump {
 
@@ -46,6 +47,66 @@ SectionSample measure_section(const FlowSection& section, const Points<2>& X, co
   }
   s.flux = q * dy;
   s.pressure = p / n;
+  return s;
+}
+
+double tricubic(const Grid<3>& g, const double* field, const Eigen::Vector3d& x, const std::array<double, 3>& offset) {
+  std::array<std::array<int, 4>, 3> idx{};
+  std::array<std::array<double, 4>, 3> w{};
+  for (int d = 0; d < 3; ++d) {
+    const double s = x[d] / g.h - offset[d];
+    const int i0 = static_cast<int>(std::floor(s));
+    const double t = s - i0;
+    w[d] = {-t * (t - 1) * (t - 2) / 6, (t + 1) * (t - 1) * (t - 2) / 2, -(t + 1) * t * (t - 2) / 2,
+            (t + 1) * t * (t - 1) / 6};
+    for (int m = 0; m < 4; ++m) idx[d][m] = g.wrap(i0 - 1 + m, d);
+  }
+  double v = 0.0;
+  for (int c = 0; c < 4; ++c)
+    for (int b = 0; b < 4; ++b) {
+      double row = 0.0;
+      for (int a = 0; a < 4; ++a) row += w[0][a] * field[g.index(idx[0][a], idx[1][b], idx[2][c])];
+      v += w[2][c] * w[1][b] * row;
+    }
+  return v;
+}
+
+DiskSample measure_disk(const Loop3D& model, const Points<3>& X, const Grid<3>& g, const double* u_y,
+                        const double* pressure, const DiskLayout& layout) {
+  const int nc = model.ring_points, first = model.section.ring * nc;
+  double cx = 0.0, cz = 0.0;
+  for (int c = 0; c < nc; ++c) {
+    cx += X(0, first + c);
+    cz += X(2, first + c);
+  }
+  cx /= nc;
+  cz /= nc;
+  double radius = 0.0;
+  for (int c = 0; c < nc; ++c) radius += std::hypot(X(0, first + c) - cx, X(2, first + c) - cz);
+  radius /= nc;
+  DiskSample s;
+  s.radius = radius;
+  s.area = std::numbers::pi * radius * radius;
+  if (!(radius > 0.0)) return s;
+  // Equal-area annuli (midpoint in r^2) and a periodic midpoint rule in angle.
+  const double step = 0.5 * g.h;
+  const int nr = std::max(4, static_cast<int>(std::ceil(radius / step)));
+  const int nt = std::max(8, static_cast<int>(std::ceil(2 * std::numbers::pi * radius / step)));
+  const double w = s.area / (static_cast<double>(nr) * nt);
+  double q = 0.0, p = 0.0;
+  for (int a = 0; a < nr; ++a) {
+    const double r = radius * std::sqrt((a + 0.5) / nr);
+    for (int b = 0; b < nt; ++b) {
+      const double th = 2 * std::numbers::pi * (b + 0.5) / nt;
+      const Eigen::Vector3d x(cx + r * std::cos(th), model.section.y, cz + r * std::sin(th));
+      q += tricubic(g, u_y, x, layout.flux_offset);
+      p += tricubic(g, pressure, x, layout.pressure_offset);
+    }
+  }
+  q *= w;
+  p /= static_cast<double>(nr) * nt;
+  s.flux = q;
+  s.pressure = p;
   return s;
 }
 

@@ -28,7 +28,7 @@ pkg_check_modules(INIH REQUIRED IMPORTED_TARGET inih)
 find_package(CLI11 REQUIRED)
 find_package(nlohmann_json 3 REQUIRED)
 find_package(fmt REQUIRED)
-find_package(VTK 9 REQUIRED COMPONENTS CommonCore CommonDataModel IOXML)
+find_package(VTK 9 REQUIRED COMPONENTS CommonCore CommonDataModel IOXML IOImage)
 
 add_library(vpump_warnings INTERFACE)
 target_compile_options(vpump_warnings INTERFACE -Wall -Wextra -Wpedantic -Wshadow)

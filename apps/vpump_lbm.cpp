@@ -1,5 +1,5 @@
 // vpump_lbm: the lattice-Boltzmann IB solver (spec/interface.md).
-#include "apps/tank2d_run.hpp"
+#include "apps/run.hpp"
 
 int main(int argc, char** argv) {
   return vpump::run_main("vpump_lbm", "vpump: valveless pumping with the lattice-Boltzmann immersed boundary method", argc,

@@ -1,5 +1,5 @@
 // vpump_spectral: Peskin's FFT-based IB method, the reference solver (spec/interface.md).
-#include "apps/tank2d_run.hpp"
+#include "apps/run.hpp"
 
 int main(int argc, char** argv) {
   return vpump::run_main("vpump_spectral", "vpump: valveless pumping with the spectral (FFT) immersed boundary method",

@@ -3,6 +3,9 @@
 #include <vtkCellArray.h>
 #include <vtkDoubleArray.h>
 #include <vtkImageData.h>
+#include <vtkLookupTable.h>
+#include <vtkPNGWriter.h>
+#include <vtkUnsignedCharArray.h>
 #include <vtkNew.h>
 #include <vtkPointData.h>
 #include <vtkPoints.h>
@@ -74,6 +77,61 @@ void write_vtp(const std::string& path, const std::vector<double>& points, const
   vtkNew<vtkXMLPolyDataWriter> writer;
   writer->SetInputData(poly);
   write_atomically(writer, path);
+}
+
+void write_vtp_quads(const std::string& path, const std::vector<double>& points,
+                     const std::vector<std::array<int, 4>>& quads, const std::vector<NodeArray>& arrays) {
+  const vtkIdType n = static_cast<vtkIdType>(points.size() / 3);
+  vtkNew<vtkPoints> pts;
+  pts->SetDataTypeToDouble();
+  pts->SetNumberOfPoints(n);
+  for (vtkIdType k = 0; k < n; ++k) pts->SetPoint(k, points[3 * k], points[3 * k + 1], points[3 * k + 2]);
+  vtkNew<vtkCellArray> cells;
+  for (const auto& q : quads) {
+    const vtkIdType ids[4] = {q[0], q[1], q[2], q[3]};
+    cells->InsertNextCell(4, ids);
+  }
+  vtkNew<vtkPolyData> poly;
+  poly->SetPoints(pts);
+  poly->SetPolys(cells);
+  attach(poly->GetPointData(), arrays, n);
+  vtkNew<vtkXMLPolyDataWriter> writer;
+  writer->SetInputData(poly);
+  write_atomically(writer, path);
+}
+
+void write_png(const std::string& path, int nx, int ny, const std::vector<double>& values, double lo, double hi,
+               int scale, const std::vector<std::array<double, 2>>& outline) {
+  if (static_cast<std::size_t>(nx) * ny != values.size() || scale < 1) throw std::logic_error("write_png: bad image size");
+  vtkNew<vtkLookupTable> lut;
+  lut->SetTableRange(lo, hi > lo ? hi : lo + 1.0);
+  lut->SetHueRange(0.667, 0.0);  // blue (low) to red (high)
+  lut->SetSaturationRange(1.0, 1.0);
+  lut->SetValueRange(0.35, 1.0);
+  lut->Build();
+  const int w = nx * scale, h = ny * scale;
+  vtkNew<vtkImageData> image;
+  image->SetDimensions(w, h, 1);
+  image->AllocateScalars(VTK_UNSIGNED_CHAR, 3);
+  auto* px = static_cast<unsigned char*>(image->GetScalarPointer());
+  for (int y = 0; y < h; ++y)
+    for (int x = 0; x < w; ++x) {
+      double rgb[3];
+      lut->GetColor(values[static_cast<std::size_t>(y / scale) * nx + x / scale], rgb);
+      for (int c = 0; c < 3; ++c) px[3 * (static_cast<std::size_t>(y) * w + x) + c] = static_cast<unsigned char>(255.0 * rgb[c] + 0.5);
+    }
+  for (const auto& o : outline) {
+    const int x = static_cast<int>(o[0] * scale), y = static_cast<int>(o[1] * scale);
+    if (x < 0 || x >= w || y < 0 || y >= h) continue;
+    for (int c = 0; c < 3; ++c) px[3 * (static_cast<std::size_t>(y) * w + x) + c] = 255;
+  }
+  const std::string tmp = path + ".tmp";
+  vtkNew<vtkPNGWriter> writer;
+  writer->SetFileName(tmp.c_str());
+  writer->SetInputData(image);
+  writer->Write();
+  if (writer->GetErrorCode() != 0) throw std::runtime_error("cannot write " + path);
+  std::filesystem::rename(tmp, path);
 }
 
 void PvdCollection::add(double time, const std::string& file, int part) {

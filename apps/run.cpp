@@ -1,0 +1,611 @@
+// The run loop shared by both solvers and both models (spec/model.md §2, §3, §5, §6).
+#include "apps/run.hpp"
+
+#include <omp.h>
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <fmt/format.h>
+#include <iostream>
+#include <memory>
+#include <nlohmann/json.hpp>
+
+#include "apps/coupling.hpp"
+#include "apps/progress.hpp"
+#include "apps/run_folder.hpp"
+#include "apps/schema.hpp"
+#include "core/error.hpp"
+#include "geometry/loop3d.hpp"
+#include "geometry/tank2d.hpp"
+#include "ib/kernels.hpp"
+#include "ib/section.hpp"
+#include "output/series.hpp"
+#include "output/summary.hpp"
+#include "output/vortex.hpp"
+#include "output/vtk_writer.hpp"
+
+namespace vpump {
+
+namespace {
+
+using Clock = std::chrono::steady_clock;
+double seconds_since(Clock::time_point t0) { return std::chrono::duration<double>(Clock::now() - t0).count(); }
+std::string exact(double v) { return fmt::format("{:.17g}", v); }
+
+/// What both solvers read from the configuration for any model, validated
+/// before any file is written.
+struct RunSettings {
+  double density = 1.0;
+  double viscosity = 0.01;
+  double t_end = 50.0;
+  DeltaKernel kernel;
+  double sample_interval = 0.001;
+  long check_interval = 10;
+  double field_interval = 0.0;
+  std::string out;
+
+  /// Either solver's step, derived or given, must fit in the run.
+  void check_dt(const Config& c, double dt) const {
+    if (dt > t_end) c.reject("time.dt", fmt::format("a step no longer than time.t_end = {} s", t_end));
+  }
+
+  static RunSettings from_config(Config& c, const std::string& out_option) {
+    RunSettings s;
+    s.density = c.positive("fluid.density");
+    s.viscosity = c.positive("fluid.viscosity");
+    s.t_end = c.positive("time.t_end");
+    s.kernel = make_kernel(c.choice("ib.kernel", kernel_names()));
+    s.sample_interval = c.positive("diagnostics.sample_interval");
+    s.check_interval = c.integer("diagnostics.check_interval");
+    if (s.check_interval < 1) c.reject("diagnostics.check_interval", "a whole number of steps >= 1");
+    s.field_interval = c.real("output.field_interval");
+    if (s.field_interval < 0) c.reject("output.field_interval", "0 (no fields) or a positive interval in s");
+    s.out = run_folder_path(out_option, c);
+    return s;
+  }
+};
+
+/// One measurement at the model's flux section, in the fields' own units.
+struct Measured {
+  double flux = 0.0;
+  double pressure = 0.0;
+  double extra = 0.0;  // tank2d: the section's width; loop3d: the disk's area
+};
+
+/// Points interleaved as VTK wants them (3 per point, z = 0 in 2D).
+template <int D>
+std::vector<double> vtk_points(const Points<D>& X) {
+  std::vector<double> pts(3 * X.cols(), 0.0);
+  for (int k = 0; k < X.cols(); ++k)
+    for (int d = 0; d < D; ++d) pts[3 * k + d] = X(d, k);
+  return pts;
+}
+
+/// Model tank2d: the open tube in the tank (spec/model.md §2).
+struct Tank2DCase {
+  static constexpr int D = 2;
+  static constexpr const char* name = "tank2d";
+  using Lattice = lbm::D2Q9;
+  static constexpr int flux_axis = 0;  // Q = Int u_x dy
+  // The paper's 0.00195 s blows up at 512x128 and 0.001 s passes the CFL limit
+  // at 2.15 Hz after 27 s (docs/spectral.md): 0.0005 s is the default.
+  static constexpr double spectral_dt = 0.0005;
+
+  Tank2D m;
+
+  explicit Tank2DCase(Config& c) : m(build_tank2d(Tank2DParams::from_config(c))) {
+    c.resolve("pump.start", exact(m.params.pump_start));
+    c.resolve("pump.end", exact(m.params.pump_end));
+    c.resolve("tank2d.tube_start", exact(m.params.tube_start));
+    c.resolve("tank2d.tube_end", exact(m.params.tube_end));
+    c.resolve("diagnostics.flux_x", exact(m.params.flux_x));
+  }
+  Grid<2>& grid() { return m.grid; }
+  Structure<2>& structure() { return m.structure; }
+  [[nodiscard]] const PumpTiming& timing() const { return m.params.timing; }
+  TargetUpdate<2> drive() {
+    return [this](double t, Points<2>& Z) { m.pump.update_targets(t, Z); };
+  }
+  [[nodiscard]] std::string describe() const {
+    return fmt::format("tank2d {}x{}, h = {:.6g} cm, {} markers, {} pumped", m.grid.cells[0], m.grid.cells[1], m.grid.h,
+                       m.structure.size(), m.pump.pumped_points());
+  }
+  Measured measure(const Points<2>& X, const Grid<2>& g, const double* u, const double* p,
+                   const std::array<double, 2>& u_offset, const std::array<double, 2>& p_offset) const {
+    const SectionSample s = measure_section(m.section, X, g, u, p, SectionLayout{u_offset, p_offset});
+    return {s.flux, s.pressure, s.y_upper - s.y_lower};
+  }
+  [[nodiscard]] static std::vector<std::string> columns() { return {"time", "flux", "pressure", "width"}; }
+  [[nodiscard]] static std::vector<std::string> units() { return {"s", "cm^2/s", "dyn/cm^2", "cm"}; }
+  std::vector<double> row(double t, const Measured& s, const Points<2>&) { return {t, s.flux, s.pressure, s.extra}; }
+  void attributes(SeriesFile& f) const { f.attribute("flux_x", m.section.x); }
+  void summarize(nlohmann::json& j) const { j["flux_x"] = m.section.x; }
+  void write_markers(const std::string& path, const Points<2>& X) const {
+    NodeArray tether{"tether_displacement", 1, std::vector<double>(m.structure.size())};
+    for (int k = 0; k < m.structure.size(); ++k) tether.values[k] = (m.structure.target.col(k) - X.col(k)).norm();
+    std::vector<std::vector<int>> lines;
+    for (const auto& grp : m.structure.groups) {
+      std::vector<int> line;
+      for (int k = 0; k < grp.count; ++k) line.push_back(grp.first + k);
+      if (grp.closed) line.push_back(grp.first);
+      lines.push_back(line);
+    }
+    write_vtp(path, vtk_points(X), lines, {tether});
+  }
+};
+
+/// Model loop3d: the closed loop (spec/model.md §3).
+struct Loop3DCase {
+  static constexpr int D = 3;
+  static constexpr const char* name = "loop3d";
+  using Lattice = lbm::D3Q19;
+  static constexpr int flux_axis = 1;  // Q = Int u_y dA through the top tube's disk
+  static constexpr double spectral_dt = 0.001;  // the paper's step (docs/loop3d.md)
+
+  Loop3D m;
+  double volume0 = 0.0, volume = 0.0, max_drift = 0.0;
+
+  explicit Loop3DCase(Config& c) : m(build_loop3d(Loop3DParams::from_config(c))) {
+    c.resolve("pump.start", exact(m.params.pump_start));
+    c.resolve("pump.end", exact(m.params.pump_end));
+    volume0 = volume = m.volume(m.structure.position);
+  }
+  Grid<3>& grid() { return m.grid; }
+  Structure<3>& structure() { return m.structure; }
+  [[nodiscard]] const PumpTiming& timing() const { return m.params.timing; }
+  TargetUpdate<3> drive() {
+    return [this](double t, Points<3>& Z) { m.pump.update_targets(t, Z); };
+  }
+  [[nodiscard]] std::string describe() const {
+    return fmt::format("loop3d {}x{}x{}, h = {:.6g} cm, {} markers ({} rings of {}), {} pumped on y in [{:.4g}, {:.4g}]",
+                       m.grid.cells[0], m.grid.cells[1], m.grid.cells[2], m.grid.h, m.structure.size(), m.rings,
+                       m.ring_points, m.pump.pumped_points(), m.pump.y_start(), m.pump.y_end());
+  }
+  Measured measure(const Points<3>& X, const Grid<3>& g, const double* u, const double* p,
+                   const std::array<double, 3>& u_offset, const std::array<double, 3>& p_offset) const {
+    const DiskSample s = measure_disk(m, X, g, u, p, DiskLayout{u_offset, p_offset});
+    return {s.flux, s.pressure, s.area};
+  }
+  [[nodiscard]] static std::vector<std::string> columns() { return {"time", "flux", "pressure", "disk_area", "volume"}; }
+  [[nodiscard]] static std::vector<std::string> units() { return {"s", "cm^3/s", "dyn/cm^2", "cm^2", "cm^3"}; }
+  std::vector<double> row(double t, const Measured& s, const Points<3>& X) {
+    volume = m.volume(X);
+    max_drift = std::max(max_drift, std::abs(volume - volume0) / volume0);
+    return {t, s.flux, s.pressure, s.extra, volume};
+  }
+  void attributes(SeriesFile& f) const {
+    f.attribute("flux_y", m.section.y);
+    f.attribute("volume0", volume0);
+  }
+  void summarize(nlohmann::json& j) const {
+    j["flux_y"] = m.section.y;
+    j["volume0"] = volume0;
+    j["volume_end"] = volume;
+    j["volume_drift_rel"] = std::abs(volume - volume0) / volume0;
+    j["volume_drift_rel_max"] = max_drift;
+    j["pump_y"] = {m.pump.y_start(), m.pump.y_end()};
+    j["amplitude"] = m.params.amplitude;
+  }
+  void write_markers(const std::string& path, const Points<3>& X) const {
+    const int na = m.rings, nc = m.ring_points;
+    std::vector<std::array<int, 4>> quads;
+    quads.reserve(static_cast<std::size_t>(na) * nc);
+    for (int a = 0; a < na; ++a)
+      for (int c = 0; c < nc; ++c) {
+        const int a1 = (a + 1) % na, c1 = (c + 1) % nc;
+        quads.push_back({a * nc + c, a * nc + c1, a1 * nc + c1, a1 * nc + c});  // outward
+      }
+    NodeArray tether{"tether_displacement", 1, std::vector<double>(m.structure.size())};
+    NodeArray part{"part", 1, std::vector<double>(m.structure.size())};
+    for (int k = 0; k < m.structure.size(); ++k) tether.values[k] = (m.structure.target.col(k) - X.col(k)).norm();
+    for (std::size_t g = 0; g < m.structure.groups.size(); ++g)
+      for (int k = 0; k < m.structure.groups[g].count; ++k) part.values[m.structure.groups[g].first + k] = static_cast<double>(g);
+    write_vtp_quads(path, vtk_points(X), quads, {tether, part});
+  }
+};
+
+/// A state in physical units at the nodes: what pictures and failure dumps show.
+template <int D>
+struct Snapshot {
+  VectorField<D> u;  // cm/s
+  ScalarField<D> p;  // dyn/cm^2
+  Points<D> X;
+  double t = 0.0;
+};
+
+/// Fields and markers for ParaView, and (3D) a picture of the vorticity on the
+/// loop's mid-plane x = Lx/2.
+template <class Case>
+class FieldWriter {
+ public:
+  static constexpr int D = Case::D;
+  FieldWriter(const RunFolder& folder, const Case& model)
+      : folder_(folder), model_(model), pvd_(folder.fields + "/" + Case::name + ".pvd") {}
+
+  void write(const std::string& tag, const Snapshot<D>& s) {
+    const auto& g = s.u.grid();
+    const std::size_t n = g.size();
+    const int nz = D == 3 ? g.cells[2] : 1;
+    NodeArray vel{"velocity", 3, std::vector<double>(3 * n, 0.0)};
+    NodeArray p{"pressure", 1, std::vector<double>(n)};
+    for (int k = 0; k < nz; ++k)
+      for (int j = 0; j < g.cells[1]; ++j)
+        for (int i = 0; i < g.cells[0]; ++i) {
+          const std::size_t idx = g.index(i, j, k);
+          const std::size_t out =
+              static_cast<std::size_t>(i) + static_cast<std::size_t>(g.cells[0]) * (j + static_cast<std::size_t>(g.cells[1]) * k);
+          for (int d = 0; d < D; ++d) vel.values[3 * out + d] = s.u.component(d)[idx];
+          p.values[out] = s.p.component(0)[idx];
+        }
+    VortexFields vf = vortex_fields(s.u);
+    std::vector<NodeArray> arrays{vel, p};
+    if constexpr (D == 2) {
+      std::vector<double> wz(n);
+      for (std::size_t o = 0; o < n; ++o) wz[o] = vf.vorticity[3 * o + 2];
+      arrays.push_back({"vorticity", 1, std::move(wz)});
+      arrays.push_back({"q_criterion", 1, std::move(vf.q_criterion)});
+    } else {
+      write_picture(tag, g, vf.vorticity_magnitude, s.X);
+      arrays.push_back({"vorticity", 3, std::move(vf.vorticity)});
+      arrays.push_back({"vorticity_magnitude", 1, std::move(vf.vorticity_magnitude)});
+      arrays.push_back({"q_criterion", 1, std::move(vf.q_criterion)});
+      arrays.push_back({"lambda2", 1, std::move(vf.lambda2)});
+    }
+    const std::string vti = fmt::format("fluid_{}.vti", tag), vtp = fmt::format("markers_{}.vtp", tag);
+    write_vti(folder_.fields + "/" + vti, {g.cells[0], g.cells[1], nz}, g.h, arrays);
+    model_.write_markers(folder_.fields + "/" + vtp, s.X);
+    pvd_.add(s.t, vti, 0);
+    pvd_.add(s.t, vtp, 1);
+  }
+
+ private:
+  /// |omega| on the node plane nearest x = Lx/2 (y across, z up), with the
+  /// markers within h/2 of the plane drawn white: the loop's outline.
+  void write_picture(const std::string& tag, const Grid<D>& g, const std::vector<double>& magnitude,
+                     const Points<D>& X) {
+    const int i = g.cells[0] / 2, ny = g.cells[1], nz = g.cells[2];
+    std::vector<double> plane(static_cast<std::size_t>(ny) * nz);
+    for (int k = 0; k < nz; ++k)
+      for (int j = 0; j < ny; ++j)
+        plane[static_cast<std::size_t>(k) * ny + j] =
+            magnitude[static_cast<std::size_t>(i) + static_cast<std::size_t>(g.cells[0]) * (j + static_cast<std::size_t>(ny) * k)];
+    std::vector<double> sorted = plane;
+    const std::size_t q = sorted.size() * 99 / 100;
+    std::nth_element(sorted.begin(), sorted.begin() + static_cast<long>(q), sorted.end());
+    const double hi = std::max(sorted[q], 1e-12);
+    std::vector<std::array<double, 2>> outline;
+    const double x0 = i * g.h;
+    for (int k = 0; k < X.cols(); ++k)
+      if (std::abs(X(0, k) - x0) < 0.5 * g.h) outline.push_back({X(1, k) / g.h + 0.5, X(2, k) / g.h + 0.5});
+    write_png(fmt::format("{}/vorticity_{}.png", folder_.fields, tag), ny, nz, plane, 0.0, hi, 4, outline);
+  }
+
+  RunFolder folder_;
+  const Case& model_;
+  PvdCollection pvd_;
+};
+
+/// The LBM side: D2Q9 or D3Q19 with Guo forcing, dt from the Mach target.
+template <class Case>
+class LbmSolver {
+ public:
+  static constexpr int D = Case::D;
+  static constexpr const char* name = "lbm";
+  static constexpr const char* program = "vpump_lbm";
+
+  LbmSolver(Config& c, const RunSettings& s, Case& model)
+      : u_ref_(c.positive("lbm.u_ref")),
+        mach_limit_(c.real_in("lbm.mach_limit", 0.0, 1.0)),
+        collision_(collision_params(c)),
+        units_(model.grid().h, lbm_dt(c, s, model.grid().h, u_ref_), s.viscosity / s.density, s.density),
+        coupling_(model.structure(), model.grid(), units_, collision_, s.kernel, model.drive()),
+        mass0_(coupling_.fluid().total_mass()) {}
+
+  [[nodiscard]] double dt() const { return units_.dt(); }
+  void step() { coupling_.step(); }
+  [[nodiscard]] double time() const { return coupling_.time(); }
+  [[nodiscard]] double ib_seconds() const { return coupling_.ib_seconds(); }
+  [[nodiscard]] std::string describe() const {
+    return fmt::format("collision {}; {}", lbm::collision_name(collision_.kind), units_.report(u_ref_));
+  }
+
+  /// Q and P at the model's section, in physical units (node fields).
+  [[nodiscard]] Measured section(const Case& model, const Points<D>& X) const {
+    const auto& f = coupling_.fluid();
+    Measured s = model.measure(X, f.grid(), f.velocity().component(Case::flux_axis), f.density().component(0), {}, {});
+    s.flux = units_.velocity_to_physical(s.flux);
+    s.pressure = units_.pressure_to_physical(s.pressure);  // affine in the density: the mean maps to the mean
+    return s;
+  }
+  /// The Mach and finiteness guard (exit 3), and the mass bookkeeping.
+  void check() {
+    const double ma = coupling_.fluid().max_speed() * std::sqrt(3.0);
+    if (!std::isfinite(ma)) throw NumericalError(fmt::format("t = {:.6g} s: the velocity is not finite", time()));
+    max_mach_ = std::max(max_mach_, ma);
+    if (ma > mach_limit_)
+      throw NumericalError(fmt::format("t = {:.6g} s: Mach number {:.4f} exceeds lbm.mach_limit = {} (lower lbm.mach)",
+                                       time(), ma, mach_limit_));
+    max_mass_drift_ = std::max(max_mass_drift_, mass_drift());
+  }
+  void snapshot(Snapshot<D>& s) const {
+    const auto& f = coupling_.fluid();
+    const auto& g = f.grid();
+    const double vscale = units_.velocity_to_physical(1.0);
+    for (std::size_t i = 0; i < g.storage_size(); ++i) {
+      for (int d = 0; d < D; ++d) s.u.component(d)[i] = f.velocity().component(d)[i] * vscale;
+      s.p.component(0)[i] = units_.pressure_to_physical(f.density().component(0)[i]);
+    }
+  }
+  void summarize(nlohmann::json& j) const {
+    const double drift = mass_drift();
+    j["max_mach"] = max_mach_;
+    j["mass_drift_rel"] = drift;
+    j["mass_drift_rel_max"] = std::max(max_mass_drift_, drift);
+    j["tau"] = units_.tau();
+    j["nu_lb"] = units_.nu_lb();
+    j["grid_reynolds_u_ref"] = units_.grid_reynolds(u_ref_);
+    j["collision"] = lbm::collision_name(collision_.kind);
+    j["lattice"] = D == 2 ? "D2Q9" : "D3Q19";
+  }
+  void summarize_failure(nlohmann::json& j) const { j["max_mach"] = max_mach_; }
+
+ private:
+  static lbm::CollisionParams collision_params(const Config& c) {
+    lbm::CollisionParams p;
+    p.kind = lbm::collision_from_name(c.choice("lbm.collision", {"bgk", "trt", "regularized"}));
+    p.trt_magic = c.positive("lbm.trt_magic");
+    return p;
+  }
+  static double lbm_dt(Config& c, const RunSettings& s, double h, double u_ref) {
+    double dt = 0.0;
+    if (c.is_auto("time.dt")) {
+      dt = lbm::UnitConverter::dt_for_mach(c.real_in("lbm.mach", 0.0, 0.5), u_ref, h);
+      c.resolve("time.dt", exact(dt));
+    } else {
+      dt = c.positive("time.dt");
+    }
+    s.check_dt(c, dt);
+    return dt;
+  }
+  [[nodiscard]] double mass_drift() const { return std::abs(coupling_.fluid().total_mass() - mass0_) / mass0_; }
+
+  double u_ref_, mach_limit_;
+  lbm::CollisionParams collision_;
+  lbm::UnitConverter units_;
+  LbmCoupling<typename Case::Lattice> coupling_;
+  double mass0_;
+  double max_mach_ = 0.0, max_mass_drift_ = 0.0;
+};
+
+/// The spectral side: Peskin's IB method on the MAC grid (docs/spectral.md for its default dt).
+template <class Case>
+class SpectralSolver {
+ public:
+  static constexpr int D = Case::D;
+  static constexpr const char* name = "spectral";
+  static constexpr const char* program = "vpump_spectral";
+
+  SpectralSolver(Config& c, const RunSettings& s, Case& model)
+      : cfl_limit_(c.positive("spectral.cfl_limit")),
+        coupling_(model.structure(), model.grid(), s.density, s.viscosity / s.density, spectral_dt(c, s, model.grid()),
+                  s.kernel, model.drive()),
+        node_u_(model.grid()),
+        node_p_(model.grid()) {}
+
+  [[nodiscard]] double dt() const { return coupling_.fluid().dt(); }
+  void step() {
+    coupling_.step();
+    nodes_valid_ = false;
+  }
+  [[nodiscard]] double time() const { return coupling_.time(); }
+  [[nodiscard]] double ib_seconds() const { return coupling_.ib_seconds(); }
+  [[nodiscard]] std::string describe() const {
+    return fmt::format("MAC grid, midpoint step, dt = {:.6g} s", coupling_.fluid().dt());
+  }
+  /// Q and P straight from the MAC velocity (u_a sits half a cell off the
+  /// node in every direction but a) and the cell-centred pressure.
+  [[nodiscard]] Measured section(const Case& model, const Points<D>& X) {
+    auto& f = coupling_.fluid();
+    std::array<double, D> u_offset{}, p_offset{};
+    for (int d = 0; d < D; ++d) {
+      u_offset[d] = d == Case::flux_axis ? 0.0 : 0.5;
+      p_offset[d] = 0.5;
+    }
+    return model.measure(X, f.grid(), f.velocity().component(Case::flux_axis), f.pressure().component(0), u_offset,
+                         p_offset);
+  }
+  void check() {
+    auto& f = coupling_.fluid();
+    const double cfl = f.max_speed() * f.dt() / f.grid().h;
+    if (!std::isfinite(cfl)) throw NumericalError(fmt::format("t = {:.6g} s: the velocity is not finite", time()));
+    max_cfl_ = std::max(max_cfl_, cfl);
+    if (cfl > cfl_limit_)
+      throw NumericalError(fmt::format("t = {:.6g} s: CFL number {:.3f} exceeds spectral.cfl_limit = {} (lower time.dt)",
+                                       time(), cfl, cfl_limit_));
+    max_divergence_ = std::max(max_divergence_, f.max_divergence());
+  }
+  void snapshot(Snapshot<D>& s) {
+    update_nodes();
+    s.u = node_u_;
+    s.p = node_p_;
+  }
+  void summarize(nlohmann::json& j) const {
+    j["max_cfl"] = max_cfl_;
+    j["max_divergence"] = max_divergence_;
+  }
+  void summarize_failure(nlohmann::json& j) const { j["max_cfl"] = max_cfl_; }
+
+ private:
+  static double spectral_dt(Config& c, const RunSettings& s, const Grid<D>& grid) {
+    // The real-to-complex transforms and the MAC symbols assume even cell counts.
+    for (int d = 0; d < D; ++d)
+      if (grid.cells[d] % 2 != 0) c.reject("domain.cells", "even cell counts for vpump_spectral");
+    double dt = Case::spectral_dt;
+    if (c.is_auto("time.dt")) c.resolve("time.dt", exact(dt));
+    else dt = c.positive("time.dt");
+    s.check_dt(c, dt);
+    return dt;
+  }
+  void update_nodes() {
+    if (nodes_valid_) return;
+    auto& f = coupling_.fluid();
+    f.velocity_at_nodes(node_u_);
+    f.pressure_at_nodes(node_p_);
+    nodes_valid_ = true;
+  }
+
+  double cfl_limit_;
+  SpectralCoupling<D> coupling_;
+  VectorField<D> node_u_;
+  ScalarField<D> node_p_;
+  bool nodes_valid_ = false;
+  double max_cfl_ = 0.0, max_divergence_ = 0.0;
+};
+
+/// A marker outside the periodic box stops the run (exit 3).
+template <int D>
+void check_markers(const Points<D>& X, const Grid<D>& grid, double t) {
+  const auto L = grid.length();
+  for (int k = 0; k < X.cols(); ++k)
+    for (int d = 0; d < D; ++d)
+      if (!(X(d, k) >= 0.0 && X(d, k) < L[d])) {
+        std::string at;
+        for (int e = 0; e < D; ++e) at += fmt::format("{}{}", e ? ", " : "", X(e, k));
+        throw NumericalError(fmt::format("t = {:.6g} s: marker {} left the box at ({})", t, k, at));
+      }
+}
+
+template <template <class> class SolverT, class Case>
+int run_case(Config& config, const RunOptions& options, Clock::time_point wall0) {
+  using Solver = SolverT<Case>;
+  constexpr int D = Case::D;
+  const RunSettings settings = RunSettings::from_config(config, options.out);
+  Case model(config);
+  Solver solver(config, settings, model);  // may still refuse input (tau), before anything is written
+  const double dt = solver.dt();
+  const long steps = static_cast<long>(std::ceil(settings.t_end / dt - 1e-9));
+  const double period = model.timing().period();
+
+  const RunFolder folder = RunFolder::create(settings.out, config, settings.field_interval > 0);
+  if (!options.quiet) {
+    std::cerr << fmt::format("{}: {}, kernel {}\n", Solver::program, model.describe(), settings.kernel.name());
+    std::cerr << "  " << solver.describe() << ", " << steps << " steps -> " << folder.path << "\n";
+  }
+
+  SeriesFile series(folder.file("series.h5"), Case::columns(), Case::units());
+  series.attribute("dt", dt);
+  model.attributes(series);
+  std::unique_ptr<FieldWriter<Case>> fields;
+  if (settings.field_interval > 0) fields = std::make_unique<FieldWriter<Case>>(folder, model);
+
+  Grid<D>& grid = model.grid();
+  const Points<D>& X = model.structure().position;
+  double flux_integral = 0.0;
+  std::vector<double> period_integral(static_cast<std::size_t>(std::ceil(settings.t_end / period)) + 2, 0.0);
+  const long sample_every = std::max(1L, std::lround(settings.sample_interval / dt));
+  const long field_every = settings.field_interval > 0 ? std::max(1L, std::lround(settings.field_interval / dt)) : 0;
+  Snapshot<D> last{VectorField<D>(grid), ScalarField<D>(grid), X, 0.0};
+  solver.snapshot(last);
+  int field_count = 0;
+  auto sample = [&](const Measured& s) { series.append(model.row(solver.time(), s, X)); };
+  sample(solver.section(model, X));
+  if (fields) fields->write(fmt::format("{:06d}", field_count++), last);
+  Progress progress(settings.t_end, steps, options.quiet);
+  const auto loop0 = Clock::now();
+
+  nlohmann::json summary = {{"solver", Solver::name}, {"model", Case::name}, {"dt", dt}};
+  try {
+    for (long n = 1; n <= steps; ++n) {
+      solver.step();
+      const Measured s = solver.section(model, X);
+      if (!std::isfinite(s.flux) || !std::isfinite(s.pressure))
+        throw NumericalError(fmt::format("t = {:.6g} s: the flux or pressure at the section is not finite", solver.time()));
+      flux_integral += s.flux * dt;
+      period_integral[static_cast<std::size_t>((solver.time() - 0.5 * dt) / period)] += s.flux * dt;
+      if (n % sample_every == 0 || n == steps) sample(s);
+      if (n % settings.check_interval == 0 || n == steps) {
+        solver.check();
+        check_markers(X, grid, solver.time());
+        last.X = X;
+        last.t = solver.time();
+        solver.snapshot(last);
+      }
+      if (field_every > 0 && n % field_every == 0) {
+        Snapshot<D> now{VectorField<D>(grid), ScalarField<D>(grid), X, solver.time()};
+        solver.snapshot(now);
+        fields->write(fmt::format("{:06d}", field_count++), now);
+      }
+      if (n % 20000 == 0) series.flush();
+      progress.update(solver.time(), n);
+    }
+  } catch (const NumericalError& e) {
+    // The last state that passed the guards first, then the series and a summary saying what happened.
+    if (!fields) fields = std::make_unique<FieldWriter<Case>>(RunFolder::create(settings.out, config, true), model);
+    fields->write("last_finite", last);
+    series.flush();
+    summary["status"] = "numerical_failure";
+    summary["error"] = e.what();
+    summary["steps"] = std::lround(solver.time() / dt);
+    summary["t_failed"] = solver.time();
+    summary["last_finite_time"] = last.t;
+    summary["wall_seconds"] = seconds_since(wall0);
+    solver.summarize_failure(summary);
+    write_json(folder.file("summary.json"), summary);
+    throw;
+  }
+  series.flush();
+  const double loop_seconds = seconds_since(loop0);
+
+  // Net flow over the run, and over the last whole periods (the last fifth of them, at least one).
+  const long whole = static_cast<long>(std::floor(settings.t_end / period + 1e-9));
+  const long used = whole > 0 ? std::max(1L, whole / 5) : 0;
+  double last_sum = 0.0;
+  for (long p = whole - used; p < whole; ++p) last_sum += period_integral[p];
+  std::vector<double> period_means;
+  for (long p = 0; p < whole; ++p) period_means.push_back(period_integral[p] / period);
+  const double cells = static_cast<double>(grid.size());
+  const double net = flux_integral / solver.time();
+
+  summary["status"] = "completed";
+  summary["steps"] = steps;
+  summary["t_end"] = solver.time();
+  summary["net_flow"] = net;
+  summary["net_flow_last_periods"] = used > 0 ? nlohmann::json(last_sum / (used * period)) : nlohmann::json(nullptr);
+  summary["periods_used"] = used;
+  summary["period_mean_flux"] = period_means;
+  summary["wall_seconds"] = seconds_since(wall0);
+  summary["kernel"] = settings.kernel.name();
+  summary["cells"] = grid.cells;
+  summary["h"] = grid.h;
+  summary["markers"] = model.structure().size();
+  summary["frequency"] = model.timing().frequency;
+  summary["threads"] = omp_get_max_threads();
+  summary["steps_per_second"] = steps / loop_seconds;
+  summary["mlups"] = cells * steps / loop_seconds / 1e6;
+  summary["ib_fraction"] = solver.ib_seconds() / loop_seconds;
+  model.summarize(summary);
+  solver.summarize(summary);
+  write_json(folder.file("summary.json"), summary);
+  if (!options.quiet)
+    std::cerr << fmt::format("  net flow {:+.5g} (last {} periods {}), {:.1f} MLUPS, IB {:.0f}% of the step, {:.1f} s\n",
+                             net, used, summary["net_flow_last_periods"].dump(), cells * steps / loop_seconds / 1e6,
+                             100.0 * solver.ib_seconds() / loop_seconds, seconds_since(wall0));
+  return 0;
+}
+
+template <template <class> class SolverT>
+int run_model(const RunOptions& options) {
+  const auto wall0 = Clock::now();
+  Config config = Config::load(options.config, options.overrides, vpump_schema());
+  const std::string name = config.choice("model.name", {"tank2d", "loop3d"});
+  if (name == "loop3d") return run_case<SolverT, Loop3DCase>(config, options, wall0);
+  return run_case<SolverT, Tank2DCase>(config, options, wall0);
+}
+
+}  // namespace
+
+int run_lbm(const RunOptions& options) { return run_model<LbmSolver>(options); }
+int run_spectral(const RunOptions& options) { return run_model<SpectralSolver>(options); }
+
+}  // namespace vpump

@@ -83,3 +83,27 @@ TEST(BadInput, SpectralSolverSharesTheContract) {
     EXPECT_FALSE(std::filesystem::exists(out));
   }
 }
+
+TEST(BadInput, Loop3DKeysAreCheckedByBothSolvers) {
+  const auto out = scratch_dir("loop3d_bad");
+  const std::pair<std::string, std::string> cases[] = {
+      {"--set 'domain.cells=32 128'", "three positive integers (nx ny nz) for loop3d"},
+      {"--set 'domain.cells=32 128 32'", "cubic meshes"},
+      {"--set loop3d.tube_radius=1.9", "loop3d.tube_radius = '1.9' is invalid; accepted: a radius in (0,"},
+      {"--set pump.amplitude=0.9", "the tube radius"},
+      {"--set loop3d.bend=-1", "loop3d.bend"},
+      {"--set 'loop3d.box=4 16'", "three positive lengths"},
+  };
+  for (const auto& exe : {std::string(VPUMP_LBM_EXE), std::string(VPUMP_SPECTRAL_EXE)})
+    for (const auto& [args, expected] : cases) {
+      const auto o = run_command(shipped("loop3d.ini") + " " + args + " --out " + out.string(), exe);
+      EXPECT_EQ(o.status, 2) << args << ": " << o.err;
+      EXPECT_NE(o.err.find(expected), std::string::npos) << args << ": " << o.err;
+      EXPECT_EQ(std::count(o.err.begin(), o.err.end(), '\n'), 1) << o.err;
+      EXPECT_FALSE(std::filesystem::exists(out));
+    }
+  const auto o = run_command(shipped("loop3d.ini") + " --set 'domain.cells=33 132 66' --out " + out.string(),
+                             VPUMP_SPECTRAL_EXE);
+  EXPECT_EQ(o.status, 2) << o.err;
+  EXPECT_NE(o.err.find("even cell counts"), std::string::npos) << o.err;
+}

@@ -9,6 +9,7 @@
 
 #include <vtkImageData.h>
 #include <vtkPointData.h>
+#include <vtkPNGReader.h>
 #include <vtkPolyData.h>
 #include <vtkSmartPointer.h>
 #include <vtkXMLImageDataReader.h>
@@ -87,4 +88,53 @@ TEST(LbmRun, OneAndTwoThreadsGiveTheSameBits) {
   }
   ASSERT_GT(flux[0].size(), 50u);
   EXPECT_EQ(flux[0], flux[1]);
+}
+
+TEST(LoopRun, ShortLoop3DRunsWithBothSolversAndWritesReadableVortexFields) {
+  // A coarse loop (h = 0.25), a few steps of the shipped loop3d.ini with each solver.
+  for (const std::string exe : {VPUMP_LBM_EXE, VPUMP_SPECTRAL_EXE}) {
+    const auto out = scratch_dir("loop3d_" + std::filesystem::path(exe).filename().string());
+    const auto o = run_command(shipped("loop3d.ini") +
+                                   " --set 'domain.cells=16 64 32' --set time.t_end=0.04 --set output.field_interval=0.02"
+                                   " --out " + out.string(),
+                               exe);
+    ASSERT_EQ(o.status, 0) << o.err;
+    std::ifstream in(out / "summary.json");
+    const auto s = nlohmann::json::parse(in);
+    EXPECT_EQ(s["model"], "loop3d");
+    for (const char* key : {"volume_drift_rel", "volume0", "net_flow", "periods_used"}) EXPECT_TRUE(s.contains(key)) << key;
+    // The undeformed coarse mesh (44 x 270 points) encloses pi R^2 (16 + 4 pi) less its inscribed deficit.
+    EXPECT_NEAR(s["volume0"].get<double>(), 57.436, 0.25);
+    EXPECT_LT(s["volume_drift_rel"].get<double>(), 1e-3);
+    const auto v = vpump::read_series((out / "series.h5").string(), "/volume");
+    const auto q = vpump::read_series((out / "series.h5").string(), "/flux");
+    ASSERT_EQ(v.size(), q.size());
+    EXPECT_GE(v.size(), 40u);
+    EXPECT_NEAR(v.front(), s["volume0"].get<double>(), 1e-12);
+
+    auto reader = vtkSmartPointer<vtkXMLImageDataReader>::New();
+    reader->SetFileName((out / "fields/fluid_000002.vti").c_str());
+    reader->Update();
+    vtkImageData* img = reader->GetOutput();
+    EXPECT_EQ(img->GetNumberOfPoints(), 16 * 64 * 32);
+    for (const char* name : {"velocity", "pressure", "vorticity", "vorticity_magnitude", "q_criterion", "lambda2"})
+      ASSERT_NE(img->GetPointData()->GetArray(name), nullptr) << name;
+    EXPECT_EQ(img->GetPointData()->GetArray("vorticity")->GetNumberOfComponents(), 3);
+    EXPECT_GT(img->GetPointData()->GetArray("vorticity_magnitude")->GetRange()[1], 0.0);  // the pump stirred the fluid
+    auto markers = vtkSmartPointer<vtkXMLPolyDataReader>::New();
+    markers->SetFileName((out / "fields/markers_000002.vtp").c_str());
+    markers->Update();
+    EXPECT_EQ(markers->GetOutput()->GetNumberOfPoints(), s["markers"].get<int>());
+    EXPECT_EQ(markers->GetOutput()->GetNumberOfPolys(), s["markers"].get<int>());  // one quad per point
+    // The mid-plane picture decodes as a 4x upscaled RGB image of the y-z plane.
+    auto png = vtkSmartPointer<vtkPNGReader>::New();
+    png->SetFileName((out / "fields/vorticity_000002.png").c_str());
+    png->Update();
+    int dims[3];
+    png->GetOutput()->GetDimensions(dims);
+    EXPECT_EQ(dims[0], 4 * 64);
+    EXPECT_EQ(dims[1], 4 * 32);
+    EXPECT_EQ(png->GetOutput()->GetNumberOfScalarComponents(), 3);
+    EXPECT_TRUE(std::filesystem::exists(out / "fields/loop3d.pvd"));
+  }
 }

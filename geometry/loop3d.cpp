@@ -157,13 +157,16 @@ Loop3D build_loop3d(const Loop3DParams& p) {
   s.target = s.position;
   s.tether.resize(total);
   s.measure.resize(total);
+  // Parts: the soft tube owns both of its end rings (y = Ly/4 and 3Ly/4, on
+  // z = Lz/4), so that the loop's mirror symmetry y -> Ly - y holds for the
+  // tethers too; the right torus starts one ring later.
   const char* names[4] = {"soft", "torus_right", "rigid", "torus_left"};
+  const std::array<int, 4> part_rings = {n_tube + 1, n_torus - 1, n_tube, n_torus};
   int first_ring = 0;
   for (int g = 0; g < 4; ++g) {
-    s.groups.push_back({names[g], first_ring * nc, m.segment_rings[g] * nc, false});
-    s.tether.segment(first_ring * nc, m.segment_rings[g] * nc)
-        .setConstant(g == 0 ? p.soft_tether : p.rigid_tether);
-    first_ring += m.segment_rings[g];
+    s.groups.push_back({names[g], first_ring * nc, part_rings[g] * nc, false});
+    s.tether.segment(first_ring * nc, part_rings[g] * nc).setConstant(g == 0 ? p.soft_tether : p.rigid_tether);
+    first_ring += part_rings[g];
   }
   auto id = [&](int a, int c) { return ((a + m.rings) % m.rings) * nc + (c + nc) % nc; };
   auto dist = [&](int i, int j) { return (s.position.col(j) - s.position.col(i)).norm(); };
@@ -183,7 +186,7 @@ Loop3D build_loop3d(const Loop3DParams& p) {
       }
 
   const double ys = y0 + p.pump_start * L, ye = y0 + p.pump_end * L;
-  m.pump = LoopPump(s, 0, n_tube * nc, p.soft_z(), cx, R, ys, ye, p.amplitude, p.timing);
+  m.pump = LoopPump(s, 0, (n_tube + 1) * nc, p.soft_z(), cx, R, ys, ye, p.amplitude, p.timing);
   // The flux disk: the ring nearest the middle of the rigid tube.
   const int mid = n_tube + n_torus + n_tube / 2;
   m.section.ring = mid;

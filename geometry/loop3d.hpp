@@ -95,7 +95,7 @@ struct Loop3D {
   DiskSection section;
   int rings = 0;              // Na
   int ring_points = 0;        // Nc
-  std::array<int, 4> segment_rings{};  // soft, right torus, rigid, left torus
+  std::array<int, 4> segment_rings{};  // centreline intervals: soft, right torus, rigid, left torus
   /// The volume enclosed by the surface X, by the divergence theorem over the
   /// mesh's two outward triangles per quad.
   [[nodiscard]] double volume(const Points<3>& X) const;

@@ -138,3 +138,37 @@ TEST(LoopRun, ShortLoop3DRunsWithBothSolversAndWritesReadableVortexFields) {
     EXPECT_TRUE(std::filesystem::exists(out / "fields/loop3d.pvd"));
   }
 }
+
+TEST(LoopRun, LeftAndRightThirdsGiveMirrorImageFlows) {
+  // y -> Ly - y maps the loop, the grid and both fluids' discretisations onto
+  // themselves, the left third onto the right third, and the flux through the
+  // top tube onto its negative. So Q_right(t) = -Q_left(t), up to rounding, and
+  // the middle third (its own mirror image) gives Q = 0.
+  for (const std::string exe : {VPUMP_LBM_EXE, VPUMP_SPECTRAL_EXE}) {
+    std::vector<double> q[3];
+    const char* sections[3][2] = {{"0", "0.3333333333333333"}, {"0.6666666666666667", "1"},
+                                  {"0.3333333333333333", "0.6666666666666667"}};
+    for (int m = 0; m < 3; ++m) {
+      const auto out = scratch_dir("loop3d_third_" + std::to_string(m));
+      const auto o = run_command(shipped("loop3d.ini") +
+                                     " --set 'domain.cells=16 64 32' --set time.t_end=0.06 --set output.field_interval=0"
+                                     " --set pump.start=" + sections[m][0] + " --set pump.end=" + sections[m][1] +
+                                     " --out " + out.string(),
+                                 exe);
+      ASSERT_EQ(o.status, 0) << o.err;
+      q[m] = vpump::read_series((out / "series.h5").string(), "/flux");
+    }
+    ASSERT_EQ(q[0].size(), q[1].size());
+    double scale = 0.0, asym = 0.0, middle = 0.0;
+    for (std::size_t i = 0; i < q[0].size(); ++i) {
+      scale = std::max(scale, std::abs(q[0][i]));
+      asym = std::max(asym, std::abs(q[0][i] + q[1][i]));
+      middle = std::max(middle, std::abs(q[2][i]));
+    }
+    std::printf("%s: max |Q_left| %.3e, max |Q_left + Q_right| %.3e, max |Q_middle| %.3e\n", exe.c_str(), scale, asym,
+                middle);
+    EXPECT_GT(scale, 1e-3);  // the pump moves fluid through the top tube
+    EXPECT_LT(asym, 1e-8 * scale);
+    EXPECT_LT(middle, 1e-8 * scale);
+  }
+}

@@ -5,6 +5,7 @@
 #include <cmath>
 #include <cstdio>
 #include <numbers>
+#include <map>
 #include <set>
 #include <tuple>
 
@@ -30,7 +31,8 @@ TEST(Loop3D, PointCountsAndSpacingAt32x128x64) {
   EXPECT_EQ(m.segment_rings, (std::array<int, 4>{128, 141, 128, 141}));
   EXPECT_EQ(m.rings, 538);
   EXPECT_EQ(m.structure.size(), 538 * 84);
-  EXPECT_EQ(m.structure.group("soft").count, 128 * 84);
+  EXPECT_EQ(m.structure.group("soft").count, 129 * 84);  // both end rings: y = 4 and y = 12
+  EXPECT_EQ(m.structure.group("torus_right").count, 140 * 84);
   // Two links and two bends per point; every link at most h/2 long.
   EXPECT_EQ(m.structure.links.size(), 2u * m.structure.size());
   EXPECT_EQ(m.structure.bends.size(), 2u * m.structure.size());
@@ -106,7 +108,7 @@ TEST(Loop3D, DriveFollowsEquation11) {
   for (int k = 0; k < m.structure.size(); ++k) {
     const Eigen::Vector3d z0 = m.structure.target.col(k), z = Z.col(k);
     if ((z - z0).norm() > 1e-12) ++moved;
-    if (k < m.structure.group("soft").count) {
+    if (k < m.structure.group("soft").count) {  // the soft tube, end rings included
       const double r = std::hypot(z.x() - 2.0, z.z() - 2.0);
       worst = std::max(worst, std::abs(r - (0.8 + pump.displacement(z0.y(), 0.25 * P))));
       EXPECT_DOUBLE_EQ(z.y(), z0.y());
@@ -121,21 +123,32 @@ TEST(Loop3D, DriveFollowsEquation11) {
 }
 
 TEST(Loop3D, MeshHasTheLoopsMirrorSymmetries) {
+  // x -> Lx - x and y -> Ly - y map the points onto points with the same tether
+  // and measure: the geometry cannot prefer a direction round the loop.
   const Loop3D m = build_loop3d(Loop3DParams{});
-  std::set<std::tuple<long, long, long>> points;
-  for (int k = 0; k < m.structure.size(); ++k) points.insert(key(m.structure.position.col(k)));
+  std::map<std::tuple<long, long, long>, std::pair<double, double>> points;
+  for (int k = 0; k < m.structure.size(); ++k)
+    points[key(m.structure.position.col(k))] = {m.structure.tether(k), m.structure.measure(k)};
   ASSERT_EQ(points.size(), static_cast<std::size_t>(m.structure.size()));  // no duplicates
-  int missing_x = 0, missing_y = 0;
+  int missing_x = 0, missing_y = 0, different = 0;
   for (int k = 0; k < m.structure.size(); ++k) {
     Eigen::Vector3d x = m.structure.position.col(k);
     Eigen::Vector3d mx = x, my = x;
     mx.x() = 4.0 - x.x();   // x -> Lx - x
     my.y() = 16.0 - x.y();  // y -> Ly - y
-    missing_x += !points.count(key(mx));
-    missing_y += !points.count(key(my));
+    for (const auto& [mirror, missing] : {std::pair{mx, &missing_x}, std::pair{my, &missing_y}}) {
+      const auto it = points.find(key(mirror));
+      if (it == points.end()) {
+        ++*missing;
+        continue;
+      }
+      if (it->second.first != m.structure.tether(k) || std::abs(it->second.second - m.structure.measure(k)) > 1e-12)
+        ++different;
+    }
   }
   EXPECT_EQ(missing_x, 0);
   EXPECT_EQ(missing_y, 0);
+  EXPECT_EQ(different, 0);
 }
 
 TEST(Loop3D, VolumeConvergesToTheAnalyticLoopVolume) {

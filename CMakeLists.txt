@@ -42,6 +42,7 @@ add_subdirectory(ib)
 add_subdirectory(lbm)
 add_subdirectory(spectral)
 add_subdirectory(output)
+add_subdirectory(analysis)
 add_subdirectory(apps)
 
 if(VPUMP_BUILD_TESTS)

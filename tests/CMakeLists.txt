@@ -16,6 +16,8 @@ vpump_test(test_ib ib/test_kernels.cpp ib/test_interaction.cpp ib/test_forces.cp
 vpump_test(test_lbm lbm/test_lattice.cpp lbm/test_units.cpp lbm/test_validation.cpp lbm/test_validation3d.cpp
            lbm/test_membrane.cpp)
 vpump_test(test_output output/test_output.cpp output/test_vortex.cpp)
+vpump_test(test_analysis analysis/test_loops.cpp)
+target_link_libraries(test_analysis PRIVATE vpump::analysis)
 vpump_test(test_spectral spectral/test_spectral.cpp)
 vpump_test(test_apps apps/test_bad_input.cpp apps/test_run.cpp)
 target_link_libraries(test_output PRIVATE ${VTK_LIBRARIES} PkgConfig::HDF5)

@@ -109,7 +109,7 @@ TEST(LoopRun, ShortLoop3DRunsWithBothSolversAndWritesReadableVortexFields) {
     const auto v = vpump::read_series((out / "series.h5").string(), "/volume");
     const auto q = vpump::read_series((out / "series.h5").string(), "/flux");
     ASSERT_EQ(v.size(), q.size());
-    EXPECT_GE(v.size(), 40u);
+    EXPECT_GE(v.size(), 30u);  // one sample per step where dt exceeds the 1 ms sample interval
     EXPECT_NEAR(v.front(), s["volume0"].get<double>(), 1e-12);
 
     auto reader = vtkSmartPointer<vtkXMLImageDataReader>::New();

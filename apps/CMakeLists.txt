@@ -1,7 +1,7 @@
 # apps: the executables and the shipped .ini files. vpump_app holds what the
 # programs share (the key schema, the run folder, the couplings, the tank2d run).
 add_library(vpump_app schema.cpp run_folder.cpp run.cpp cli.cpp)
-target_link_libraries(vpump_app PUBLIC vpump::geometry vpump::ib vpump::lbm vpump::spectral vpump::output vpump::core
+target_link_libraries(vpump_app PUBLIC vpump::analysis vpump::geometry vpump::ib vpump::lbm vpump::spectral vpump::output vpump::core
                       CLI11::CLI11 fmt::fmt OpenMP::OpenMP_CXX PRIVATE vpump_warnings)
 
 foreach(program vpump_lbm vpump_spectral)

@@ -14,6 +14,7 @@
 #include "apps/coupling.hpp"
 #include "apps/progress.hpp"
 #include "apps/run_folder.hpp"
+#include "analysis/loops.hpp"
 #include "apps/schema.hpp"
 #include "core/error.hpp"
 #include "geometry/loop3d.hpp"
@@ -501,7 +502,7 @@ int run_case(Config& config, const RunOptions& options, Clock::time_point wall0)
 
   Grid<D>& grid = model.grid();
   const Points<D>& X = model.structure().position;
-  double flux_integral = 0.0;
+  double flux_integral = 0.0, flux_square_integral = 0.0;
   std::vector<double> period_integral(static_cast<std::size_t>(std::ceil(settings.t_end / period)) + 2, 0.0);
   const long sample_every = std::max(1L, std::lround(settings.sample_interval / dt));
   const long field_every = settings.field_interval > 0 ? std::max(1L, std::lround(settings.field_interval / dt)) : 0;
@@ -522,6 +523,7 @@ int run_case(Config& config, const RunOptions& options, Clock::time_point wall0)
       if (!std::isfinite(s.flux) || !std::isfinite(s.pressure))
         throw NumericalError(fmt::format("t = {:.6g} s: the flux or pressure at the section is not finite", solver.time()));
       flux_integral += s.flux * dt;
+      flux_square_integral += s.flux * s.flux * dt;
       period_integral[static_cast<std::size_t>((solver.time() - 0.5 * dt) / period)] += s.flux * dt;
       if (n % sample_every == 0 || n == steps) sample(s);
       if (n % settings.check_interval == 0 || n == steps) {
@@ -557,13 +559,34 @@ int run_case(Config& config, const RunOptions& options, Clock::time_point wall0)
   series.flush();
   const double loop_seconds = seconds_since(loop0);
 
-  // Net flow over the run, and over the last whole periods (the last fifth of them, at least one).
+  // Net flow over the run, and over the last whole periods. Those are the
+  // periodic steady state where there is one (analysis/loops.hpp: the longest
+  // tail of at least 5 whole periods whose means all lie within 2% of the
+  // run's RMS flux of their mean), else the last fifth of the periods (at
+  // least one). The uncertainty is the standard error of the period means.
   const long whole = static_cast<long>(std::floor(settings.t_end / period + 1e-9));
-  const long used = whole > 0 ? std::max(1L, whole / 5) : 0;
-  double last_sum = 0.0;
-  for (long p = whole - used; p < whole; ++p) last_sum += period_integral[p];
   std::vector<double> period_means;
   for (long p = 0; p < whole; ++p) period_means.push_back(period_integral[p] / period);
+  const double rms_flux = std::sqrt(flux_square_integral / solver.time());
+  const double tolerance = 0.02 * rms_flux;
+  const auto steady = steady_state(period_means, tolerance, 5);
+  long used = whole > 0 ? std::max(1L, whole / 5) : 0;
+  double last_mean = 0.0, last_se = 0.0;
+  if (steady) {
+    used = steady->periods;
+    last_mean = steady->mean;
+    last_se = steady->uncertainty;
+  } else if (used > 0) {
+    for (long p = whole - used; p < whole; ++p) last_mean += period_means[p] / used;
+    double var = 0.0;
+    for (long p = whole - used; p < whole; ++p) var += (period_means[p] - last_mean) * (period_means[p] - last_mean);
+    last_se = used > 1 ? std::sqrt(var / (used - 1) / used) : 0.0;
+  }
+  summary["steady_state"] = {{"reached", steady.has_value()},
+                             {"tolerance", tolerance},
+                             {"rms_flux", rms_flux},
+                             {"first_period", steady ? nlohmann::json(steady->first_period) : nlohmann::json(nullptr)},
+                             {"spread", steady ? nlohmann::json(steady->spread) : nlohmann::json(nullptr)}};
   const double cells = static_cast<double>(grid.size());
   const double net = flux_integral / solver.time();
 
@@ -571,7 +594,8 @@ int run_case(Config& config, const RunOptions& options, Clock::time_point wall0)
   summary["steps"] = steps;
   summary["t_end"] = solver.time();
   summary["net_flow"] = net;
-  summary["net_flow_last_periods"] = used > 0 ? nlohmann::json(last_sum / (used * period)) : nlohmann::json(nullptr);
+  summary["net_flow_last_periods"] = used > 0 ? nlohmann::json(last_mean) : nlohmann::json(nullptr);
+  summary["net_flow_last_periods_uncertainty"] = used > 0 ? nlohmann::json(last_se) : nlohmann::json(nullptr);
   summary["periods_used"] = used;
   summary["period_mean_flux"] = period_means;
   summary["wall_seconds"] = seconds_since(wall0);

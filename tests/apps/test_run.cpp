@@ -35,6 +35,10 @@ TEST(LbmRun, ShortTank2DRunWritesAConsistentRunFolder) {
   EXPECT_LT(s["max_mach"].get<double>(), 0.1);
   EXPECT_GT(s["max_mach"].get<double>(), 1e-4);  // the pump did move the fluid
   EXPECT_EQ(s["periods_used"].get<int>(), 1);
+  // One whole period cannot show a steady state (at least 5 are needed), and the summary says so.
+  EXPECT_EQ(s["steady_state"]["reached"], false);
+  EXPECT_GT(s["steady_state"]["rms_flux"].get<double>(), 0.0);
+  EXPECT_EQ(s["net_flow_last_periods_uncertainty"].get<double>(), 0.0);
 
   const auto t = vpump::read_series((out / "series.h5").string(), "/time");
   const auto q = vpump::read_series((out / "series.h5").string(), "/flux");

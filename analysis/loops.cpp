@@ -25,7 +25,9 @@ PowerSplit power_split(const std::vector<double>& P, const std::vector<double>& 
   for (std::size_t i = 0; i < n; ++i) {
     const std::size_t j = (i + 1) % n;
     if (!(A[i] > 0.0) || !(A[j] > 0.0)) throw std::invalid_argument("power_split: the section must stay open (A > 0)");
-    const double v = 0.5 * (std::abs(Q[i]) / A[i] + std::abs(Q[j]) / A[j]);
+    // |v| on the segment as (|Q_i| + |Q_j|) / (A_i + A_j): then |v| (dF - P dA) = |v| A_mid dP
+    // is exactly the signed area's |Q|_mid dP, and the discrete split sums to it.
+    const double v = (std::abs(Q[i]) + std::abs(Q[j])) / (A[i] + A[j]);
     const double p = 0.5 * (P[i] + P[j]);
     s.pressure += v * (A[j] * P[j] - A[i] * P[i]);
     s.elastic -= v * p * (A[j] - A[i]);

@@ -10,8 +10,9 @@
 // v = Q / A, F = A P and A(t) the section's width (2D) or area (3D), into
 //   pressure power  closed-integral |v| dF,
 //   elastic power   - closed-integral |v| P dA,
-// whose sum is closed-integral |v| A dP, which equals A_signed to the rule's
-// second-order error.
+// whose sum is closed-integral |v| A dP = A_signed. Discretely, on each segment
+// |v| = (|Q_i| + |Q_j|) / (A_i + A_j), F and P A are differenced exactly and
+// P dA uses the mean P, so the two parts sum to the signed area to rounding.
 #include <optional>
 #include <vector>
 

@@ -42,6 +42,8 @@ struct RunSettings {
   double t_end = 50.0;
   DeltaKernel kernel;
   double sample_interval = 0.001;
+  long loop_periods = 5;
+  long loop_bins = 100;
   long check_interval = 10;
   double field_interval = 0.0;
   std::string out;
@@ -58,6 +60,10 @@ struct RunSettings {
     s.t_end = c.positive("time.t_end");
     s.kernel = make_kernel(c.choice("ib.kernel", kernel_names()));
     s.sample_interval = c.positive("diagnostics.sample_interval");
+    s.loop_periods = c.integer("diagnostics.loop_periods");
+    if (s.loop_periods < 1 || s.loop_periods > 10000) c.reject("diagnostics.loop_periods", "a whole number of periods in [1, 10000]");
+    s.loop_bins = c.integer("diagnostics.loop_bins");
+    if (s.loop_bins < 8 || s.loop_bins > 100000) c.reject("diagnostics.loop_bins", "a whole number of bins in [8, 100000]");
     s.check_interval = c.integer("diagnostics.check_interval");
     if (s.check_interval < 1) c.reject("diagnostics.check_interval", "a whole number of steps >= 1");
     s.field_interval = c.real("output.field_interval");
@@ -94,8 +100,20 @@ struct Tank2DCase {
   static constexpr double spectral_dt = 0.0005;
 
   Tank2D m;
+  std::vector<FlowSection> sections;  // the paper's five named ones, then N evenly spaced
+  int named = 0;
 
   explicit Tank2DCase(Config& c) : m(build_tank2d(Tank2DParams::from_config(c))) {
+    // The paper's loop sections (Fig. 9), where they lie on this tube, then
+    // diagnostics.sections evenly spaced ones (interval midpoints) for the space average.
+    const long n = c.integer("diagnostics.sections");
+    if (n < 0 || n > 100000) c.reject("diagnostics.sections", "a whole number of sections in [0, 100000]");
+    for (double x : {6.77, 8.37, 10.00, 11.62, 13.23})
+      if (x >= m.params.tube_start && x <= m.params.tube_end) sections.push_back({x, m.section.lower, m.section.upper});
+    named = static_cast<int>(sections.size());
+    const double length = m.params.tube_end - m.params.tube_start;
+    for (long k = 0; k < n; ++k)
+      sections.push_back({m.params.tube_start + (k + 0.5) * length / n, m.section.lower, m.section.upper});
     c.resolve("pump.start", exact(m.params.pump_start));
     c.resolve("pump.end", exact(m.params.pump_end));
     c.resolve("tank2d.tube_start", exact(m.params.tube_start));
@@ -117,6 +135,21 @@ struct Tank2DCase {
     const SectionSample s = measure_section(m.section, X, g, u, p, SectionLayout{u_offset, p_offset});
     return {s.flux, s.pressure, s.y_upper - s.y_lower};
   }
+  /// Q, P and the width at sections [first, first + count), raw units.
+  void measure_sections(int first, int count, const Points<2>& X, const Grid<2>& g, const double* u, const double* p,
+                        const std::array<double, 2>& u_offset, const std::array<double, 2>& p_offset,
+                        std::vector<Measured>& out) const {
+    out.resize(count);
+#pragma omp parallel for schedule(static)
+    for (int k = 0; k < count; ++k) {
+      const SectionSample s = measure_section(sections[first + k], X, g, u, p, SectionLayout{u_offset, p_offset});
+      out[k] = {s.flux, s.pressure, s.y_upper - s.y_lower};
+    }
+  }
+  [[nodiscard]] int named_sections() const { return named; }
+  [[nodiscard]] int loop_sections() const { return static_cast<int>(sections.size()) - named; }
+  [[nodiscard]] double section_position(int k) const { return sections[k].x; }
+  static constexpr const char* section_units = "cm^2/s";
   [[nodiscard]] static std::vector<std::string> columns() { return {"time", "flux", "pressure", "width"}; }
   [[nodiscard]] static std::vector<std::string> units() { return {"s", "cm^2/s", "dyn/cm^2", "cm"}; }
   std::vector<double> row(double t, const Measured& s, const Points<2>&) { return {t, s.flux, s.pressure, s.extra}; }
@@ -168,6 +201,15 @@ struct Loop3DCase {
     const DiskSample s = measure_disk(m, X, g, u, p, DiskLayout{u_offset, p_offset});
     return {s.flux, s.pressure, s.area};
   }
+  // Sections along the tube and their loops are tank2d's so far.
+  void measure_sections(int, int count, const Points<3>&, const Grid<3>&, const double*, const double*,
+                        const std::array<double, 3>&, const std::array<double, 3>&, std::vector<Measured>& out) const {
+    out.assign(count, Measured{});
+  }
+  [[nodiscard]] int named_sections() const { return 0; }
+  [[nodiscard]] int loop_sections() const { return 0; }
+  [[nodiscard]] double section_position(int) const { return 0.0; }
+  static constexpr const char* section_units = "cm^3/s";
   [[nodiscard]] static std::vector<std::string> columns() { return {"time", "flux", "pressure", "disk_area", "volume"}; }
   [[nodiscard]] static std::vector<std::string> units() { return {"s", "cm^3/s", "dyn/cm^2", "cm^2", "cm^3"}; }
   std::vector<double> row(double t, const Measured& s, const Points<3>& X) {
@@ -319,6 +361,16 @@ class LbmSolver {
     s.pressure = units_.pressure_to_physical(s.pressure);  // affine in the density: the mean maps to the mean
     return s;
   }
+  /// Q, P and the extent at the model's sections [first, first + count), physical units.
+  void sections(const Case& model, const Points<D>& X, int first, int count, std::vector<Measured>& out) const {
+    const auto& f = coupling_.fluid();
+    model.measure_sections(first, count, X, f.grid(), f.velocity().component(Case::flux_axis), f.density().component(0),
+                           {}, {}, out);
+    for (auto& s : out) {
+      s.flux = units_.velocity_to_physical(s.flux);
+      s.pressure = units_.pressure_to_physical(s.pressure);
+    }
+  }
   /// The Mach and finiteness guard (exit 3), and the mass bookkeeping.
   void check() {
     const double ma = coupling_.fluid().max_speed() * std::sqrt(3.0);
@@ -416,6 +468,16 @@ class SpectralSolver {
     return model.measure(X, f.grid(), f.velocity().component(Case::flux_axis), f.pressure().component(0), u_offset,
                          p_offset);
   }
+  void sections(const Case& model, const Points<D>& X, int first, int count, std::vector<Measured>& out) {
+    auto& f = coupling_.fluid();
+    std::array<double, D> u_offset{}, p_offset{};
+    for (int d = 0; d < D; ++d) {
+      u_offset[d] = d == Case::flux_axis ? 0.0 : 0.5;
+      p_offset[d] = 0.5;
+    }
+    model.measure_sections(first, count, X, f.grid(), f.velocity().component(Case::flux_axis), f.pressure().component(0),
+                           u_offset, p_offset, out);
+  }
   void check() {
     auto& f = coupling_.fluid();
     const double cfl = f.max_speed() * f.dt() / f.grid().h;
@@ -477,6 +539,105 @@ void check_markers(const Points<D>& X, const Grid<D>& grid, double t) {
       }
 }
 
+/// The flow-pressure loop of every section over the last periods,
+/// phase-averaged into bins (spec/model.md §4): each section's signed area and
+/// its Eq. 21 split, their space average over the evenly spaced sections, and
+/// the named sections' loops themselves, into series.h5 (/loops) and the
+/// summary. Phase averaging over several periods is the deliberate treatment
+/// of the LBM's acoustic waves: they are not locked to the drive, so they
+/// average out, while the periodic response is kept (docs/loops.md).
+template <class Case>
+nlohmann::json loops(const std::vector<double>& time, const std::vector<std::vector<Measured>>& samples, int named,
+                     double period, double t0, long periods, long max_bins, bool steady, const Case& model,
+                     SeriesFile& series) {
+  if (samples.empty() || samples.front().empty() || periods < 1) return nullptr;
+  const int sections = static_cast<int>(samples.front().size());
+  const long per_period = static_cast<long>(samples.size()) / periods;
+  const int bins = static_cast<int>(std::min(max_bins, std::max(3L, per_period)));
+  std::vector<int> count(bins, 0);
+  std::vector<double> P(static_cast<std::size_t>(sections) * bins, 0.0), Q(P.size(), 0.0), A(P.size(), 0.0);
+  for (std::size_t s = 0; s < samples.size(); ++s) {
+    const double phase = (time[s] - t0) / period - std::floor((time[s] - t0) / period + 1e-12);
+    const int b = std::min(bins - 1, std::max(0, static_cast<int>(phase * bins)));
+    ++count[b];
+    for (int k = 0; k < sections; ++k) {
+      P[static_cast<std::size_t>(k) * bins + b] += samples[s][k].pressure;
+      Q[static_cast<std::size_t>(k) * bins + b] += samples[s][k].flux;
+      A[static_cast<std::size_t>(k) * bins + b] += samples[s][k].extra;
+    }
+  }
+  std::vector<double> phase;
+  std::vector<int> used;  // bins with samples, in phase order
+  for (int b = 0; b < bins; ++b)
+    if (count[b] > 0) {
+      used.push_back(b);
+      phase.push_back((b + 0.5) / bins);
+    }
+  std::vector<double> area(sections), pressure_power(sections), elastic_power(sections);
+  std::vector<double> named_p, named_q, named_a;
+  for (int k = 0; k < sections; ++k) {
+    std::vector<double> p, q, a;
+    for (int b : used) {
+      const std::size_t i = static_cast<std::size_t>(k) * bins + b;
+      p.push_back(P[i] / count[b]);
+      q.push_back(Q[i] / count[b]);
+      a.push_back(A[i] / count[b]);
+    }
+    area[k] = p.size() >= 3 ? signed_area(p, q) : std::nan("");
+    const bool open = p.size() >= 3 && std::all_of(a.begin(), a.end(), [](double v) { return v > 0.0; });
+    const PowerSplit split = open ? power_split(p, q, a) : PowerSplit{std::nan(""), std::nan("")};
+    pressure_power[k] = split.pressure;
+    elastic_power[k] = split.elastic;
+    if (k < named) {
+      named_p.insert(named_p.end(), p.begin(), p.end());
+      named_q.insert(named_q.end(), q.begin(), q.end());
+      named_a.insert(named_a.end(), a.begin(), a.end());
+    }
+  }
+  auto finite = [](double v) { return std::isfinite(v) ? nlohmann::json(v) : nlohmann::json(nullptr); };
+  nlohmann::json j = {{"periods", periods}, {"first_period", static_cast<long>(std::llround(t0 / period))},
+                      {"bins", static_cast<int>(used.size())}, {"steady", steady}, {"sections", sections - named}};
+  double sa = 0.0, sp = 0.0, se = 0.0;
+  int n_open = 0;
+  std::vector<double> xs;
+  for (int k = named; k < sections; ++k) {
+    xs.push_back(model.section_position(k));
+    if (std::isfinite(pressure_power[k])) {
+      sa += area[k];
+      sp += pressure_power[k];
+      se += elastic_power[k];
+      ++n_open;
+    }
+  }
+  j["space_average"] = {{"signed_area", n_open ? finite(sa / n_open) : nlohmann::json(nullptr)},
+                        {"pressure_power", n_open ? finite(sp / n_open) : nlohmann::json(nullptr)},
+                        {"elastic_power", n_open ? finite(se / n_open) : nlohmann::json(nullptr)},
+                        {"open_sections", n_open}};
+  nlohmann::json list = nlohmann::json::array();
+  for (int k = 0; k < named; ++k)
+    list.push_back({{"x", model.section_position(k)}, {"signed_area", finite(area[k])},
+                    {"pressure_power", finite(pressure_power[k])}, {"elastic_power", finite(elastic_power[k])}});
+  j["named"] = list;
+  const std::size_t nb = used.size();
+  series.write_dataset("/loops/phase", {nb}, phase, "1");
+  const std::size_t nu = static_cast<std::size_t>(sections - named);
+  series.write_dataset("/loops/x", {nu}, xs, "cm");
+  series.write_dataset("/loops/signed_area", {nu}, std::vector<double>(area.begin() + named, area.end()), "dyn/s");
+  series.write_dataset("/loops/pressure_power", {nu}, std::vector<double>(pressure_power.begin() + named, pressure_power.end()),
+                       "dyn/s");
+  series.write_dataset("/loops/elastic_power", {nu}, std::vector<double>(elastic_power.begin() + named, elastic_power.end()),
+                       "dyn/s");
+  if (named > 0) {
+    const std::size_t nn = static_cast<std::size_t>(named);
+    series.write_dataset("/loops/named_pressure", {nn, nb}, named_p, "dyn/cm^2");
+    series.write_dataset("/loops/named_flux", {nn, nb}, named_q, Case::section_units);
+    series.write_dataset("/loops/named_width", {nn, nb}, named_a, "cm");
+    series.write_dataset("/loops/named_signed_area", {nn}, std::vector<double>(area.begin(), area.begin() + named), "dyn/s");
+  }
+  series.flush();
+  return j;
+}
+
 template <template <class> class SolverT, class Case>
 int run_case(Config& config, const RunOptions& options, Clock::time_point wall0) {
   using Solver = SolverT<Case>;
@@ -502,6 +663,49 @@ int run_case(Config& config, const RunOptions& options, Clock::time_point wall0)
 
   Grid<D>& grid = model.grid();
   const Points<D>& X = model.structure().position;
+
+  // Sections: the named ones go to /sections at every sample; all of them are
+  // recorded over the last diagnostics.loop_periods whole periods, at a step
+  // that resolves a period (at most P / (2 bins)), for the loops.
+  const int named = model.named_sections(), all_sections = named + model.loop_sections();
+  std::unique_ptr<MatrixSeries> named_q, named_p, named_w;
+  if (named > 0) {
+    std::vector<double> xs;
+    for (int k = 0; k < named; ++k) xs.push_back(model.section_position(k));
+    series.write_dataset("/sections/x", {static_cast<std::size_t>(named)}, xs, "cm");
+    named_q = std::make_unique<MatrixSeries>(series, "/sections/flux", named, Case::section_units);
+    named_p = std::make_unique<MatrixSeries>(series, "/sections/pressure", named, "dyn/cm^2");
+    named_w = std::make_unique<MatrixSeries>(series, "/sections/width", named, "cm");
+  }
+  const long whole = static_cast<long>(std::floor(settings.t_end / period + 1e-9));
+  const long loop_periods = std::min<long>(settings.loop_periods, whole);
+  const double loop_t0 = (whole - loop_periods) * period, loop_t1 = whole * period;
+  const long loop_every =
+      std::max(1L, static_cast<long>(std::floor(std::min(settings.sample_interval, period / (2.0 * settings.loop_bins)) / dt)));
+  std::vector<double> loop_time;
+  std::vector<std::vector<Measured>> loop_samples;
+  std::vector<Measured> section_now;
+  auto record_named = [&] {
+    if (named == 0) return;
+    solver.sections(model, X, 0, named, section_now);
+    std::vector<double> q(named), p(named), w(named);
+    for (int k = 0; k < named; ++k) {
+      q[k] = section_now[k].flux;
+      p[k] = section_now[k].pressure;
+      w[k] = section_now[k].extra;
+    }
+    named_q->append(q);
+    named_p->append(p);
+    named_w->append(w);
+  };
+  auto flush_all = [&] {
+    series.flush();
+    if (named_q) {
+      named_q->flush();
+      named_p->flush();
+      named_w->flush();
+    }
+  };
   double flux_integral = 0.0, flux_square_integral = 0.0;
   std::vector<double> period_integral(static_cast<std::size_t>(std::ceil(settings.t_end / period)) + 2, 0.0);
   const long sample_every = std::max(1L, std::lround(settings.sample_interval / dt));
@@ -509,7 +713,10 @@ int run_case(Config& config, const RunOptions& options, Clock::time_point wall0)
   Snapshot<D> last{VectorField<D>(grid), ScalarField<D>(grid), X, 0.0};
   solver.snapshot(last);
   int field_count = 0;
-  auto sample = [&](const Measured& s) { series.append(model.row(solver.time(), s, X)); };
+  auto sample = [&](const Measured& s) {
+    series.append(model.row(solver.time(), s, X));
+    record_named();
+  };
   sample(solver.section(model, X));
   if (fields) fields->write(fmt::format("{:06d}", field_count++), last);
   Progress progress(settings.t_end, steps, options.quiet);
@@ -526,6 +733,12 @@ int run_case(Config& config, const RunOptions& options, Clock::time_point wall0)
       flux_square_integral += s.flux * s.flux * dt;
       period_integral[static_cast<std::size_t>((solver.time() - 0.5 * dt) / period)] += s.flux * dt;
       if (n % sample_every == 0 || n == steps) sample(s);
+      if (all_sections > 0 && loop_periods > 0 && n % loop_every == 0 && solver.time() >= loop_t0 - 0.5 * dt &&
+          solver.time() < loop_t1 - 0.5 * dt) {
+        solver.sections(model, X, 0, all_sections, section_now);
+        loop_time.push_back(solver.time());
+        loop_samples.push_back(section_now);
+      }
       if (n % settings.check_interval == 0 || n == steps) {
         solver.check();
         check_markers(X, grid, solver.time());
@@ -538,14 +751,14 @@ int run_case(Config& config, const RunOptions& options, Clock::time_point wall0)
         solver.snapshot(now);
         fields->write(fmt::format("{:06d}", field_count++), now);
       }
-      if (n % 20000 == 0) series.flush();
+      if (n % 20000 == 0) flush_all();
       progress.update(solver.time(), n);
     }
   } catch (const NumericalError& e) {
     // The last state that passed the guards first, then the series and a summary saying what happened.
     if (!fields) fields = std::make_unique<FieldWriter<Case>>(RunFolder::create(settings.out, config, true), model);
     fields->write("last_finite", last);
-    series.flush();
+    flush_all();
     summary["status"] = "numerical_failure";
     summary["error"] = e.what();
     summary["steps"] = std::lround(solver.time() / dt);
@@ -556,7 +769,7 @@ int run_case(Config& config, const RunOptions& options, Clock::time_point wall0)
     write_json(folder.file("summary.json"), summary);
     throw;
   }
-  series.flush();
+  flush_all();
   const double loop_seconds = seconds_since(loop0);
 
   // Net flow over the run, and over the last whole periods. Those are the
@@ -564,7 +777,6 @@ int run_case(Config& config, const RunOptions& options, Clock::time_point wall0)
   // tail of at least 5 whole periods whose means all lie within 2% of the
   // run's RMS flux of their mean), else the last fifth of the periods (at
   // least one). The uncertainty is the standard error of the period means.
-  const long whole = static_cast<long>(std::floor(settings.t_end / period + 1e-9));
   std::vector<double> period_means;
   for (long p = 0; p < whole; ++p) period_means.push_back(period_integral[p] / period);
   const double rms_flux = std::sqrt(flux_square_integral / solver.time());
@@ -590,6 +802,8 @@ int run_case(Config& config, const RunOptions& options, Clock::time_point wall0)
   const double cells = static_cast<double>(grid.size());
   const double net = flux_integral / solver.time();
 
+  summary["loops"] = loops(loop_time, loop_samples, named, period, loop_t0, loop_periods, settings.loop_bins,
+                           steady && steady->first_period <= whole - loop_periods, model, series);
   summary["status"] = "completed";
   summary["steps"] = steps;
   summary["t_end"] = solver.time();

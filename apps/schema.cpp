@@ -42,6 +42,9 @@ const Schema& vpump_schema() {
         .add("spectral.cfl_limit", "1", "a spectral run whose max CFL number u dt / h exceeds this stops with exit 3")
         .add("diagnostics.flux_x", "auto", "x (cm) of the flux section (tank2d); auto: the tube's right end")
         .add("diagnostics.sample_interval", "0.001", "s between samples written to series.h5")
+        .add("diagnostics.sections", "500", "evenly spaced tube sections for the space-averaged loops (tank2d), besides the paper's five")
+        .add("diagnostics.loop_periods", "5", "last whole periods phase-averaged into each section's flow-pressure loop")
+        .add("diagnostics.loop_bins", "100", "phase bins per loop (at most the samples per period)")
         .add("diagnostics.check_interval", "10", "steps between the guards on Mach number and finiteness")
         .add("output.dir", "runs/tank2d", "the run folder (overridden by --out)")
         .add("output.field_interval", "0", "s between VTK field dumps; 0 means none");

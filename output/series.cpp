@@ -2,6 +2,7 @@
 
 #include <hdf5.h>
 
+#include <algorithm>
 #include <fmt/format.h>
 #include <stdexcept>
 
@@ -91,6 +92,90 @@ void SeriesFile::attribute(const std::string& name, double value) {
   check(H5Awrite(attr, H5T_NATIVE_DOUBLE, &value), "attribute " + name);
   H5Aclose(attr);
   H5Sclose(space);
+}
+
+long long SeriesFile::handle() const { return impl_->file; }
+
+namespace {
+hid_t link_props() {
+  const hid_t lcpl = H5Pcreate(H5P_LINK_CREATE);
+  H5Pset_create_intermediate_group(lcpl, 1);
+  return lcpl;
+}
+void units_attribute(hid_t ds, const std::string& units) {
+  const hid_t str = H5Tcopy(H5T_C_S1);
+  H5Tset_size(str, units.size() + 1);
+  const hid_t aspace = H5Screate(H5S_SCALAR);
+  const hid_t attr = H5Acreate2(ds, "units", str, aspace, H5P_DEFAULT, H5P_DEFAULT);
+  check(H5Awrite(attr, str, units.c_str()), "units attribute");
+  H5Aclose(attr);
+  H5Sclose(aspace);
+  H5Tclose(str);
+}
+}  // namespace
+
+void SeriesFile::write_dataset(const std::string& name, const std::vector<std::size_t>& dims,
+                               const std::vector<double>& values, const std::string& units) {
+  std::vector<hsize_t> d(dims.begin(), dims.end());
+  std::size_t n = 1;
+  for (auto x : dims) n *= x;
+  if (n != values.size() || d.empty() || d.size() > 2) throw std::logic_error("write_dataset: bad shape for " + name);
+  const hid_t space = H5Screate_simple(static_cast<int>(d.size()), d.data(), nullptr);
+  const hid_t lcpl = link_props();
+  const hid_t ds = H5Dcreate2(impl_->file, name.c_str(), H5T_NATIVE_DOUBLE, space, lcpl, H5P_DEFAULT, H5P_DEFAULT);
+  H5Pclose(lcpl);
+  if (ds < 0) throw std::runtime_error("cannot create dataset " + name);
+  if (n > 0) check(H5Dwrite(ds, H5T_NATIVE_DOUBLE, H5S_ALL, H5S_ALL, H5P_DEFAULT, values.data()), "write " + name);
+  units_attribute(ds, units);
+  H5Dclose(ds);
+  H5Sclose(space);
+}
+
+MatrixSeries::MatrixSeries(SeriesFile& file, const std::string& name, std::size_t width, const std::string& units)
+    : width_(width) {
+  const hsize_t zero[2] = {0, width}, max[2] = {H5S_UNLIMITED, width};
+  const hsize_t chunk[2] = {std::max<hsize_t>(1, 16384 / std::max<std::size_t>(width, 1)), std::max<hsize_t>(width, 1)};
+  const hid_t space = H5Screate_simple(2, zero, max);
+  const hid_t props = H5Pcreate(H5P_DATASET_CREATE);
+  check(H5Pset_chunk(props, 2, chunk), "chunk");
+  const hid_t lcpl = link_props();
+  const hid_t ds = H5Dcreate2(static_cast<hid_t>(file.handle()), name.c_str(), H5T_NATIVE_DOUBLE, space, lcpl, props,
+                              H5P_DEFAULT);
+  H5Pclose(lcpl);
+  H5Pclose(props);
+  H5Sclose(space);
+  if (ds < 0) throw std::runtime_error("cannot create dataset " + name);
+  units_attribute(ds, units);
+  dataset_ = ds;
+}
+
+MatrixSeries::~MatrixSeries() {
+  try {
+    flush();
+  } catch (...) {
+  }
+  if (dataset_ >= 0) H5Dclose(static_cast<hid_t>(dataset_));
+}
+
+void MatrixSeries::append(const std::vector<double>& row) {
+  if (row.size() != width_) throw std::logic_error("MatrixSeries::append: wrong row width");
+  buffer_.insert(buffer_.end(), row.begin(), row.end());
+}
+
+void MatrixSeries::flush() {
+  if (width_ == 0 || buffer_.empty()) return;
+  const hid_t ds = static_cast<hid_t>(dataset_);
+  const hsize_t n = buffer_.size() / width_;
+  const hsize_t start[2] = {written_, 0}, count[2] = {n, width_}, total[2] = {written_ + n, width_};
+  check(H5Dset_extent(ds, total), "extend");
+  const hid_t fspace = H5Dget_space(ds);
+  check(H5Sselect_hyperslab(fspace, H5S_SELECT_SET, start, nullptr, count, nullptr), "select");
+  const hid_t mspace = H5Screate_simple(2, count, nullptr);
+  check(H5Dwrite(ds, H5T_NATIVE_DOUBLE, mspace, fspace, H5P_DEFAULT, buffer_.data()), "write");
+  H5Sclose(mspace);
+  H5Sclose(fspace);
+  buffer_.clear();
+  written_ += n;
 }
 
 std::vector<double> read_series(const std::string& path, const std::string& dataset) {

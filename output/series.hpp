@@ -22,7 +22,12 @@ class SeriesFile {
   void flush();
   /// A scalar attribute on the root group (run metadata).
   void attribute(const std::string& name, double value);
+  /// A fixed dataset (row-major, dims as given, 1 or 2 of them), written now;
+  /// "group/name" creates the group. Used for results known at the end of a run.
+  void write_dataset(const std::string& name, const std::vector<std::size_t>& dims, const std::vector<double>& values,
+                     const std::string& units);
   [[nodiscard]] std::uint64_t rows() const { return written_ + buffered_rows(); }
+  [[nodiscard]] long long handle() const;  // the HDF5 file id, for MatrixSeries
 
  private:
   [[nodiscard]] std::uint64_t buffered_rows() const;
@@ -30,6 +35,24 @@ class SeriesFile {
   std::unique_ptr<Impl> impl_;
   std::vector<std::string> columns_;
   std::vector<std::vector<double>> buffer_;
+  std::uint64_t written_ = 0;
+};
+
+/// A 2D series [rows x width], appended one row at a time, e.g. Q at several
+/// sections. It lives in the same file as a SeriesFile and is flushed with it.
+class MatrixSeries {
+ public:
+  MatrixSeries(SeriesFile& file, const std::string& name, std::size_t width, const std::string& units);
+  ~MatrixSeries();
+  MatrixSeries(const MatrixSeries&) = delete;
+  MatrixSeries& operator=(const MatrixSeries&) = delete;
+  void append(const std::vector<double>& row);
+  void flush();
+
+ private:
+  long long dataset_ = -1;
+  std::size_t width_;
+  std::vector<double> buffer_;
   std::uint64_t written_ = 0;
 };
 

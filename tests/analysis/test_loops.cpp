@@ -81,8 +81,17 @@ TEST(PowerSplit, PressureAndElasticPowerSumToTheSignedArea) {
     A[i] = 1.0 + 0.3 * std::cos(th + 0.4);
   }
   const PowerSplit s = power_split(P, Q, A);
-  // Sum = closed-integral |v| A dP = closed-integral |Q| dP, to the trapezoid's O(1/n^2).
-  EXPECT_NEAR(s.pressure + s.elastic, signed_area(P, Q), 1e-5);
+  // Sum = closed-integral |v| A dP = closed-integral |Q| dP, exactly in the discrete split.
+  EXPECT_NEAR(s.pressure + s.elastic, signed_area(P, Q), 1e-12);
+  // Each part converges: the elastic power of the breathing section against a finer loop.
+  std::vector<double> P2(2 * n), Q2(2 * n), A2(2 * n);
+  for (int i = 0; i < 2 * n; ++i) {
+    const double th = -2 * pi * i / (2 * n);
+    P2[i] = 2.0 * std::cos(th);
+    Q2[i] = 0.4 + std::sin(th);
+    A2[i] = 1.0 + 0.3 * std::cos(th + 0.4);
+  }
+  EXPECT_NEAR(power_split(P2, Q2, A2).elastic, s.elastic, 1e-5 * std::abs(s.elastic));
   EXPECT_GT(std::abs(s.elastic), 1e-3);  // the breathing section does elastic work
   // A rigid section does none.
   std::fill(A.begin(), A.end(), 1.7);

@@ -49,6 +49,9 @@ INSTANTIATE_TEST_SUITE_P(
         BadInput{"unknown_kernel", "--set ib.kernel=gauss", "accepted: one of cosine4, peskin4, roma3, linear2"},
         BadInput{"unknown_collision", "--set lbm.collision=mrt", "accepted: one of bgk, trt, regularized"},
         BadInput{"unknown_model", "--set model.name=tank3d", "model.name"},
+        BadInput{"negative_sections", "--set diagnostics.sections=-1", "diagnostics.sections"},
+        BadInput{"too_few_loop_bins", "--set diagnostics.loop_bins=2", "accepted: a whole number of bins in [8, 100000]"},
+        BadInput{"zero_loop_periods", "--set diagnostics.loop_periods=0", "diagnostics.loop_periods"},
         BadInput{"bad_threads", "--threads 0", "command line"},
         BadInput{"unknown_option", "--frobnicate", "command line"}),
     [](const auto& info) { return info.param.name; });

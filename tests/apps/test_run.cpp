@@ -39,6 +39,28 @@ TEST(LbmRun, ShortTank2DRunWritesAConsistentRunFolder) {
   EXPECT_EQ(s["steady_state"]["reached"], false);
   EXPECT_GT(s["steady_state"]["rms_flux"].get<double>(), 0.0);
   EXPECT_EQ(s["net_flow_last_periods_uncertainty"].get<double>(), 0.0);
+  // The loops over that period at the 500 sections and the paper's five named ones.
+  const auto& loops = s["loops"];
+  EXPECT_EQ(loops["sections"], 500);
+  EXPECT_EQ(loops["periods"], 1);
+  EXPECT_EQ(loops["named"].size(), 5u);
+  EXPECT_EQ(loops["space_average"]["open_sections"], 500);
+  const auto area = vpump::read_series((out / "series.h5").string(), "/loops/signed_area");
+  const auto pp = vpump::read_series((out / "series.h5").string(), "/loops/pressure_power");
+  const auto ep = vpump::read_series((out / "series.h5").string(), "/loops/elastic_power");
+  ASSERT_EQ(area.size(), 500u);
+  // Eq. 21: pressure power + elastic power = signed area (exactly, in the discrete split).
+  double worst = 0.0, scale = 0.0, mean = 0.0;
+  for (std::size_t k = 0; k < area.size(); ++k) {
+    worst = std::max(worst, std::abs(pp[k] + ep[k] - area[k]));
+    scale = std::max(scale, std::abs(area[k]));
+    mean += area[k] / area.size();
+  }
+  EXPECT_GT(scale, 0.0);
+  EXPECT_LT(worst, 1e-9 * scale);
+  EXPECT_NEAR(loops["space_average"]["signed_area"].get<double>(), mean, 1e-9 * scale);
+  const auto named_q = vpump::read_series((out / "series.h5").string(), "/sections/x");
+  EXPECT_EQ(named_q.size(), 5u);
 
   const auto t = vpump::read_series((out / "series.h5").string(), "/time");
   const auto q = vpump::read_series((out / "series.h5").string(), "/flux");

@@ -11,6 +11,8 @@ endforeach()
 
 # vpump_compare: a Python driver (Debian's python3-h5py and python3-matplotlib)
 # configured with the paths of the two solvers it runs.
-configure_file(vpump_compare.py.in ${CMAKE_CURRENT_BINARY_DIR}/vpump_compare.in @ONLY)
-file(GENERATE OUTPUT ${CMAKE_CURRENT_BINARY_DIR}/vpump_compare INPUT ${CMAKE_CURRENT_BINARY_DIR}/vpump_compare.in
-     FILE_PERMISSIONS OWNER_READ OWNER_WRITE OWNER_EXECUTE GROUP_READ GROUP_EXECUTE WORLD_READ WORLD_EXECUTE)
+foreach(tool vpump_compare vpump_sweep vpump_plot)
+  configure_file(${tool}.py.in ${CMAKE_CURRENT_BINARY_DIR}/${tool}.in @ONLY)
+  file(GENERATE OUTPUT ${CMAKE_CURRENT_BINARY_DIR}/${tool} INPUT ${CMAKE_CURRENT_BINARY_DIR}/${tool}.in
+       FILE_PERMISSIONS OWNER_READ OWNER_WRITE OWNER_EXECUTE GROUP_READ GROUP_EXECUTE WORLD_READ WORLD_EXECUTE)
+endforeach()

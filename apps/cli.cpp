@@ -19,6 +19,7 @@ int run_main(const std::string& program, const std::string& description, int arg
   app.add_option("--out", opt.out, "the run folder (default: [output] dir)");
   app.add_option("--threads", opt.threads, "OpenMP threads (default: OMP_NUM_THREADS)")->check(CLI::Range(1, 1024));
   app.add_flag("--quiet", opt.quiet, "no progress line");
+  app.add_flag("--check", opt.check, "validate the configuration and exit (0 or 2) without running or writing anything");
   try {
     app.parse(argc, argv);
   } catch (const CLI::CallForHelp& e) {

@@ -1,6 +1,6 @@
 #pragma once
 // The command line shared by the solvers (spec/interface.md):
-//   PROGRAM CONFIG.ini [--set SECTION.KEY=VALUE]... [--out DIR] [--threads N] [--quiet]
+//   PROGRAM CONFIG.ini [--set SECTION.KEY=VALUE]... [--out DIR] [--threads N] [--quiet] [--check]
 #include <functional>
 #include <string>
 #include <vector>
@@ -13,6 +13,7 @@ struct RunOptions {
   std::string out;  // empty: [output] dir
   int threads = 0;  // 0: OpenMP's default
   bool quiet = false;
+  bool check = false;  // validate only: build the model and the solver, write nothing
 };
 
 /// Parses argv, then calls `run`; maps InputError to exit 2, NumericalError to 3,

@@ -645,6 +645,7 @@ int run_case(Config& config, const RunOptions& options, Clock::time_point wall0)
   const RunSettings settings = RunSettings::from_config(config, options.out);
   Case model(config);
   Solver solver(config, settings, model);  // may still refuse input (tau), before anything is written
+  if (options.check) return 0;
   const double dt = solver.dt();
   const long steps = static_cast<long>(std::ceil(settings.t_end / dt - 1e-9));
   const double period = model.timing().period();

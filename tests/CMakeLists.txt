@@ -29,3 +29,8 @@ add_test(NAME vpump_compare.short_case
                  ${PROJECT_BINARY_DIR}/apps/vpump_compare ${PROJECT_SOURCE_DIR}/apps/tank2d.ini
                  ${CMAKE_CURRENT_BINARY_DIR}/scratch_compare)
 set_tests_properties(vpump_compare.short_case PROPERTIES ENVIRONMENT OMP_NUM_THREADS=2 TIMEOUT 300)
+add_test(NAME vpump_sweep.tiny_sweep
+         COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/apps/test_sweep.py
+                 ${PROJECT_BINARY_DIR}/apps/vpump_sweep ${PROJECT_SOURCE_DIR}/apps/tank2d.ini
+                 ${CMAKE_CURRENT_BINARY_DIR}/scratch_sweep)
+set_tests_properties(vpump_sweep.tiny_sweep PROPERTIES TIMEOUT 300)

@@ -1,0 +1,64 @@
+#!/usr/bin/python3
+"""vpump_sweep on a tiny grid: parallel cases, a failed case recorded without
+stopping the sweep, sweep.csv and sweep.h5, resuming, and invalid input.
+Usage: test_sweep.py VPUMP_SWEEP INI SCRATCH"""
+import csv
+import os
+import shutil
+import subprocess
+import sys
+
+import h5py
+
+sweep, ini, scratch = sys.argv[1:4]
+shutil.rmtree(scratch, ignore_errors=True)
+common = ["--solver", "spectral", "--jobs", "2", "--set", "domain.cells=128 32", "--set", "time.t_end=0.2",
+          "--set", "time.dt=0.001", "--set", "output.field_interval=0", "--set", "diagnostics.sections=20"]
+args = [sweep, ini, "--param", "pump.frequency", "--values", "5:10:5", "--param", "spectral.cfl_limit",
+        "--values", "1,1e-9", *common, "--out", scratch]
+p = subprocess.run(args, stderr=subprocess.PIPE, text=True)
+assert p.returncode == 3, (p.returncode, p.stderr)  # two cases fail numerically (the CFL guard)
+assert "4/4 cases" in p.stderr, p.stderr
+with open(os.path.join(scratch, "sweep.csv")) as f:
+    rows = list(csv.DictReader(f))
+assert len(rows) == 4, rows
+status = {(r["pump.frequency"], r["spectral.cfl_limit"]): r["status"] for r in rows}
+assert status == {("5", "1"): "completed", ("5", "1e-9"): "numerical_failure", ("10", "1"): "completed",
+                  ("10", "1e-9"): "numerical_failure"}, status
+for r in rows:
+    if r["status"] == "completed":
+        assert float(r["wall_seconds"]) > 0 and r["net_flow"] != "" and r["signed_area"] != "", r
+    else:
+        assert "CFL" in r["error"], r
+with h5py.File(os.path.join(scratch, "sweep.h5"), "r") as f:
+    assert list(f["pump.frequency"][:]) == [5.0, 5.0, 10.0, 10.0]
+    assert f["net_flow"].shape == (4,)
+    assert f.attrs["solver"] == "spectral"
+# A rerun resumes: the completed cases are not run again, the failed ones are.
+p2 = subprocess.run(args, stderr=subprocess.PIPE, text=True)
+assert p2.returncode == 3, p2.stderr
+assert p2.stderr.count("(already done)") == 2, p2.stderr
+with open(os.path.join(scratch, "sweep.csv")) as f:
+    again = {(r["pump.frequency"], r["spectral.cfl_limit"]): r["net_flow"] for r in csv.DictReader(f)}
+assert again[("5", "1")] == {(r["pump.frequency"], r["spectral.cfl_limit"]): r["net_flow"] for r in rows}[("5", "1")]
+# Invalid input: exit 2 before any case runs.
+for bad in (["--param", "pump.frequency", "--values", "3:1:1"], ["--param", "pump.nope", "--values", "1"],
+            ["--param", "pump.frequency", "--values", "-1"]):
+    out = scratch + "_bad"
+    shutil.rmtree(out, ignore_errors=True)
+    p3 = subprocess.run([sweep, ini, *bad, *common, "--out", out], stderr=subprocess.PIPE, text=True)
+    assert p3.returncode == 2, (bad, p3.returncode, p3.stderr)
+    assert not os.path.exists(os.path.join(out, "cases")), bad
+print("vpump_sweep: ok")
+
+# vpump_plot on one of the sweep's runs and on the sweep itself.
+plot = os.path.join(os.path.dirname(sweep), "vpump_plot")
+case = os.path.join(scratch, "cases", "pump-frequency=10_spectral-cfl_limit=1")
+p4 = subprocess.run([plot, case, "--out", scratch + "_plots"], stdout=subprocess.PIPE, text=True)
+assert p4.returncode == 0, p4
+for name in ("flowmeter.png", "loops.png"):
+    assert os.path.getsize(os.path.join(scratch + "_plots", name)) > 10000, name
+p5 = subprocess.run([plot, scratch], stdout=subprocess.PIPE, text=True)
+assert p5.returncode == 0 and os.path.getsize(os.path.join(scratch, "net_flow_vs_frequency.png")) > 10000
+assert subprocess.run([plot, scratch + "_nothing_here"], stderr=subprocess.DEVNULL).returncode == 2
+print("vpump_plot: ok")

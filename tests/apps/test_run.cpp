@@ -116,6 +116,29 @@ TEST(LbmRun, OneAndTwoThreadsGiveTheSameBits) {
   EXPECT_EQ(flux[0], flux[1]);
 }
 
+TEST(SpectralRun, OneAndTwoThreadsGiveTheSameBitsInBothModels) {
+  // FFTW_ESTIMATE plans, one field per thread, and the section loops in fixed
+  // order: the spectral run does not depend on the thread count either.
+  const std::pair<std::string, std::string> cases[] = {
+      {"tank2d.ini", " --set 'domain.cells=256 64' --set time.t_end=0.05 --set pump.frequency=5"},
+      {"loop3d.ini", " --set 'domain.cells=16 64 32' --set time.t_end=0.02"}};
+  for (const auto& [ini, args] : cases) {
+    std::vector<double> flux[2], pressure[2];
+    for (int threads = 1; threads <= 2; ++threads) {
+      const auto out = scratch_dir("spectral_threads_" + std::to_string(threads));
+      const auto o = run_command(shipped(ini) + args + " --set output.field_interval=0 --threads " +
+                                     std::to_string(threads) + " --out " + out.string(),
+                                 VPUMP_SPECTRAL_EXE);
+      ASSERT_EQ(o.status, 0) << o.err;
+      flux[threads - 1] = vpump::read_series((out / "series.h5").string(), "/flux");
+      pressure[threads - 1] = vpump::read_series((out / "series.h5").string(), "/pressure");
+    }
+    ASSERT_GT(flux[0].size(), 15u) << ini;
+    EXPECT_EQ(flux[0], flux[1]) << ini;
+    EXPECT_EQ(pressure[0], pressure[1]) << ini;
+  }
+}
+
 TEST(LoopRun, ShortLoop3DRunsWithBothSolversAndWritesReadableVortexFields) {
   // A coarse loop (h = 0.25), a few steps of the shipped loop3d.ini with each solver.
   for (const std::string exe : {VPUMP_LBM_EXE, VPUMP_SPECTRAL_EXE}) {

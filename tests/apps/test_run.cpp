@@ -116,6 +116,22 @@ TEST(LbmRun, OneAndTwoThreadsGiveTheSameBits) {
   EXPECT_EQ(flux[0], flux[1]);
 }
 
+TEST(LbmRun, OneAndTwoThreadsGiveTheSameBitsOnTheLoop) {
+  std::vector<double> flux[2], volume[2];
+  for (int threads = 1; threads <= 2; ++threads) {
+    const auto out = scratch_dir("loop_threads_" + std::to_string(threads));
+    const auto o = run_command(shipped("loop3d.ini") +
+                               " --set 'domain.cells=16 64 32' --set time.t_end=0.02 --set output.field_interval=0"
+                               " --threads " + std::to_string(threads) + " --out " + out.string());
+    ASSERT_EQ(o.status, 0) << o.err;
+    flux[threads - 1] = vpump::read_series((out / "series.h5").string(), "/flux");
+    volume[threads - 1] = vpump::read_series((out / "series.h5").string(), "/volume");
+  }
+  ASSERT_GT(flux[0].size(), 15u);
+  EXPECT_EQ(flux[0], flux[1]);
+  EXPECT_EQ(volume[0], volume[1]);
+}
+
 TEST(SpectralRun, OneAndTwoThreadsGiveTheSameBitsInBothModels) {
   // FFTW_ESTIMATE plans, one field per thread, and the section loops in fixed
   // order: the spectral run does not depend on the thread count either.

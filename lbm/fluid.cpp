@@ -6,6 +6,7 @@
 #include <cmath>
 
 #include "core/error.hpp"
+#include "lbm/node.hpp"
 
 namespace vpump::lbm {
 
@@ -72,7 +73,7 @@ void Fluid<L>::initialize(const ScalarField<D>& rho, const VectorField<D>& u) {
 
 template <class L>
 template <class C>
-void Fluid<L>::collide_stream_with(const C& collision) {
+void Fluid<L>::collide_stream_reference_with(const C& collision) {
   const Extent<D> e(grid_);
   const int rows = e.ny * e.nz;
   std::array<const double*, D> force{};
@@ -128,11 +129,76 @@ void Fluid<L>::collide_stream_with(const C& collision) {
 }
 
 template <class L>
+void Fluid<L>::collide_stream_reference() {
+  switch (collision_.kind) {
+    case CollisionKind::bgk: collide_stream_reference_with(BGK{collision_.tau}); break;
+    case CollisionKind::trt: collide_stream_reference_with(TRT{collision_.tau, collision_.trt_magic}); break;
+    case CollisionKind::regularized: collide_stream_reference_with(Regularized{collision_.tau}); break;
+  }
+}
+
+template <class L>
+template <class C>
+void Fluid<L>::collide_stream_with(const C& collision) {
+  using node::Vec;
+  constexpr int W = node::kLanes;
+  const Extent<D> e(grid_);
+  const int rows = e.ny * e.nz;
+  std::array<const double*, 3> force{};
+  for (int d = 0; d < D; ++d) force[d] = force_.component(d);
+  std::array<const double*, Q> src{};
+  std::array<double*, Q> dst{};
+  for (int q = 0; q < Q; ++q) {
+    src[q] = f_.data() + q * stride_;
+    dst[q] = f_next_.data() + q * stride_;
+  }
+#pragma omp parallel for schedule(static)
+  for (int row = 0; row < rows; ++row) {
+    const int j = row % e.ny, k = row / e.ny;
+    std::array<std::size_t, Q> dest_row{};
+    for (int q = 0; q < Q; ++q) {
+      const int jj = grid_.wrap(j + L::c[q][1], 1);
+      const int kk = D == 3 ? grid_.wrap(k + L::c[q][2], D - 1) : 0;
+      dest_row[q] = grid_.index(0, jj, kk);
+    }
+    const std::size_t base = grid_.index(0, j, k);
+    // One node at a time, with the x wrap: the row's two end nodes and the remainder.
+    auto scalar_node = [&](int i) {
+      const std::size_t idx = base + i;
+      std::array<double, Q> f;
+      node::unroll<Q>([&](auto q) { f[q] = src[q][idx]; });
+      std::array<double, 3> F{};
+      for (int d = 0; d < D; ++d) F[d] = force[d][idx];
+      node::Moments<double> m;
+      node::moments<L>(f, F, m);
+      collision.template apply<L>(f, m);
+      node::unroll<Q>([&](auto q) { dst[q][dest_row[q] + grid_.wrap(i + L::c[q][0], 0)] = f[q]; });
+    };
+    scalar_node(0);
+    int i = 1;
+    // W interior nodes per pass: contiguous loads and stores, no wrap.
+    for (; i + W <= e.nx - 1; i += W) {
+      const std::size_t idx = base + i;
+      std::array<Vec, Q> f;
+      node::unroll<Q>([&](auto q) { __builtin_memcpy(&f[q], src[q] + idx, sizeof(Vec)); });
+      std::array<Vec, 3> F{};
+      for (int d = 0; d < D; ++d) __builtin_memcpy(&F[d], force[d] + idx, sizeof(Vec));
+      node::Moments<Vec> m;
+      node::moments<L>(f, F, m);
+      collision.template apply<L>(f, m);
+      node::unroll<Q>([&](auto q) { __builtin_memcpy(dst[q] + dest_row[q] + i + L::c[q][0], &f[q], sizeof(Vec)); });
+    }
+    for (; i < e.nx; ++i) scalar_node(i);
+  }
+  std::swap(f_, f_next_);
+}
+
+template <class L>
 void Fluid<L>::collide_stream() {
   switch (collision_.kind) {
-    case CollisionKind::bgk: collide_stream_with(BGK{collision_.tau}); break;
-    case CollisionKind::trt: collide_stream_with(TRT{collision_.tau, collision_.trt_magic}); break;
-    case CollisionKind::regularized: collide_stream_with(Regularized{collision_.tau}); break;
+    case CollisionKind::bgk: collide_stream_with(node::BGK{collision_.tau}); break;
+    case CollisionKind::trt: collide_stream_with(node::TRT{collision_.tau, collision_.trt_magic}); break;
+    case CollisionKind::regularized: collide_stream_with(node::Regularized{collision_.tau}); break;
   }
 }
 

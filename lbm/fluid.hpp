@@ -44,7 +44,11 @@ class Fluid {
   VectorField<D>& force() { return force_; }
   [[nodiscard]] const VectorField<D>& force() const { return force_; }
 
+  /// The fast kernel (lbm/node.hpp): compile-time lattice sums, kLanes nodes per operation.
   void collide_stream();
+  /// The plain kernel, one node at a time through collision.hpp: the test oracle.
+  /// Both give the same bits, up to the sign of zeros.
+  void collide_stream_reference();
   void update_macroscopic();
   void step() {
     collide_stream();
@@ -63,6 +67,8 @@ class Fluid {
  private:
   template <class C>
   void collide_stream_with(const C& collision);
+  template <class C>
+  void collide_stream_reference_with(const C& collision);
 
   Grid<D> grid_;
   CollisionParams collision_;

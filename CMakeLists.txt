@@ -10,7 +10,7 @@ set(CMAKE_CXX_EXTENSIONS OFF)
 set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
 
 option(VPUMP_BUILD_TESTS "Build the GoogleTest suite" ON)
-option(VPUMP_NATIVE "Compile for the host CPU (-march=native)" OFF)
+option(VPUMP_NATIVE "Compile for the host CPU (-march=native); OFF for a portable x86-64 binary" ON)
 
 if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
   set(CMAKE_BUILD_TYPE Release CACHE STRING "" FORCE)
@@ -32,8 +32,11 @@ find_package(VTK 9 REQUIRED COMPONENTS CommonCore CommonDataModel IOXML IOImage)
 
 add_library(vpump_warnings INTERFACE)
 target_compile_options(vpump_warnings INTERFACE -Wall -Wextra -Wpedantic -Wshadow)
+# -march=native goes to every target, tests included: Eigen's fixed-size types
+# change their alignment with the instruction set, so objects built with and
+# without it must never be linked together.
 if(VPUMP_NATIVE)
-  target_compile_options(vpump_warnings INTERFACE -march=native)
+  add_compile_options(-march=native)
 endif()
 
 add_subdirectory(core)

@@ -26,6 +26,14 @@ std::string collision_name(CollisionKind kind) {
   return "?";
 }
 
+bool compiled_with_fma() {
+#ifdef __FMA__
+  return true;
+#else
+  return false;
+#endif
+}
+
 template <class L>
 Fluid<L>::Fluid(const Grid<D>& grid, CollisionParams collision)
     : grid_(grid),
@@ -137,9 +145,11 @@ void Fluid<L>::collide_stream_reference() {
   }
 }
 
+// flatten: every lattice sum of lbm/node.hpp is inlined, so the compile-time
+// zeros fold away (an out-of-line lambda per sum would keep them as calls).
 template <class L>
 template <class C>
-void Fluid<L>::collide_stream_with(const C& collision) {
+__attribute__((flatten)) void Fluid<L>::collide_stream_with(const C& collision) {
   using node::Vec;
   constexpr int W = node::kLanes;
   const Extent<D> e(grid_);

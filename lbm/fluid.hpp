@@ -26,6 +26,10 @@ struct CollisionParams {
   double trt_magic = 3.0 / 16.0;
 };
 
+/// Whether the kernels were compiled with fused multiply-adds (VPUMP_NATIVE on
+/// an FMA CPU): then the fast and the plain kernel agree to rounding, not bitwise.
+bool compiled_with_fma();
+
 template <class L>
 class Fluid {
  public:

@@ -29,7 +29,7 @@ using Vec = double __attribute__((vector_size(kLanes * sizeof(double))));
 /// Compile-time loop over q = 0..N-1: body(std::integral_constant<int, q>).
 template <int N, class Body>
 inline __attribute__((always_inline)) void unroll(Body&& body) {
-  [&]<int... q>(std::integer_sequence<int, q...>) {
+  [&]<int... q>(std::integer_sequence<int, q...>) __attribute__((always_inline)) {
     (body(std::integral_constant<int, q>{}), ...);
   }(std::make_integer_sequence<int, N>{});
 }

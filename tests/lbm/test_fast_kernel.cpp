@@ -1,12 +1,20 @@
 // The fast kernel (lbm/node.hpp) against the plain reference kernel
 // (lbm/collision.hpp), for every collision on both lattices. The fast kernel
 // does the reference's arithmetic minus the products with zero, in the same
-// order, so the two must agree exactly (== treats -0 and +0 as equal), not
-// merely to a tolerance. The grids' x sizes leave a remainder after the
-// vector blocks, so the block, remainder and wrapped end nodes are all used.
+// order. Without fused multiply-adds (a portable build, VPUMP_NATIVE=OFF) the
+// two must therefore agree exactly (== treats -0 and +0 as equal). With FMA
+// (-march=native on a CPU that has it) the compiler contracts a * b + c
+// differently in the scalar and the vector code, and the two agree to
+// rounding: each of the ~500 operations per node and step rounds once, at
+// most 1.1e-16 relative, so 40 steps bound the drift by about 2e-12 on
+// rho ~ 1; the measured drift is far smaller, and the test allows 1e-12.
+// The grids' x sizes leave a remainder after the vector blocks, so the
+// block, remainder and wrapped end nodes are all used.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
+#include <string>
 #include <vector>
 
 #include "lbm/fluid.hpp"
@@ -51,15 +59,22 @@ void expect_same_as_reference(const Grid<L::D>& g, CollisionKind kind) {
     plain.collide_stream_reference();
     plain.update_macroscopic();
   }
+  const double tolerance = compiled_with_fma() ? 1e-12 : 0.0;
   std::size_t differ = 0, nonzero = 0;
+  double worst = 0.0;
+  auto compare = [&](double a, double b) {
+    worst = std::max(worst, std::abs(a - b));
+    differ += !(std::abs(a - b) <= tolerance);
+  };
   for (std::size_t idx = 0; idx < g.storage_size(); ++idx) {
-    differ += fast.density().component(0)[idx] != plain.density().component(0)[idx];
+    compare(fast.density().component(0)[idx], plain.density().component(0)[idx]);
     for (int d = 0; d < D; ++d) {
-      differ += fast.velocity().component(d)[idx] != plain.velocity().component(d)[idx];
+      compare(fast.velocity().component(d)[idx], plain.velocity().component(d)[idx]);
       nonzero += plain.velocity().component(d)[idx] != 0.0;
     }
   }
-  EXPECT_EQ(differ, 0u) << collision_name(kind);
+  EXPECT_EQ(differ, 0u) << collision_name(kind) << ": max |difference| " << worst << ", allowed " << tolerance;
+  ::testing::Test::RecordProperty("max_difference", std::to_string(worst));
   EXPECT_EQ(nonzero, D * g.storage_size());  // the comparison is not between zeros
 }
 

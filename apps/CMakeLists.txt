@@ -9,6 +9,11 @@ foreach(program vpump_lbm vpump_spectral)
   target_link_libraries(${program} PRIVATE vpump_app vpump_warnings)
 endforeach()
 
+# vpump_bench: Google Benchmark cases and the roofline table (issue #6).
+find_package(benchmark REQUIRED)
+add_executable(vpump_bench vpump_bench.cpp)
+target_link_libraries(vpump_bench PRIVATE vpump_app benchmark::benchmark PkgConfig::FFTW nlohmann_json::nlohmann_json vpump_warnings)
+
 # vpump_compare: a Python driver (Debian's python3-h5py and python3-matplotlib)
 # configured with the paths of the two solvers it runs.
 foreach(tool vpump_compare vpump_sweep vpump_plot)

@@ -1,0 +1,347 @@
+// vpump_bench [--json] [--quick]: the machine's memory bandwidth, the roofline
+// bound it sets on the LBM, and what the kernels, the IB and the spectral
+// step reach on this machine, all in one run (issue #6).
+//
+// Every measurement is a Google Benchmark case, timed in wall-clock seconds
+// (the kernels are OpenMP-parallel), and run at 1 thread and at the maximum.
+//  - triad:        a[i] = b[i] + s c[i] on 3 x 128 MiB arrays, GB/s counted as
+//                  STREAM does (24 B per element, write-allocate not counted).
+//  - update<Q>:    Q arrays updated in place, a_q[i] = s a_q[i] + t: the memory
+//                  traffic of an in-place (AA-pattern) LBM sweep, 2 Q 8 B per cell.
+//                  The in-place bound in MLUPS is its bandwidth / (2 Q 8 B).
+//  - lbm/<lattice>/<grid>/<kernel>: collide_stream + update_macroscopic, MLUPS,
+//                  the fast kernel (default) and the plain reference.
+//  - ib/<model>:   stencil update, spreading and interpolation on the model's
+//                  own structure and grid, ns per marker.
+//  - spectral/<model>: one midpoint step against the 4 D FFTs it performs.
+// The table goes to stdout; --json prints the JSON instead (keys in
+// spec/interface.md: stream_triad_gbs, d2q9.mlups, d2q9.bound_mlups,
+// d3q19.mlups, d3q19.bound_mlups, ib.ns_per_marker, and more).
+#include <benchmark/benchmark.h>
+#include <fftw3.h>
+#include <omp.h>
+
+#include <array>
+#include <cmath>
+#include <complex>
+#include <cstdio>
+#include <map>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include <fmt/core.h>
+#include <nlohmann/json.hpp>
+
+#include "geometry/loop3d.hpp"
+#include "geometry/tank2d.hpp"
+#include "ib/forces.hpp"
+#include "ib/interaction.hpp"
+#include "ib/kernels.hpp"
+#include "lbm/fluid.hpp"
+#include "spectral/fluid.hpp"
+
+using namespace vpump;
+
+namespace {
+
+/// --quick divides the bandwidth arrays by this (a smoke test, not a measurement).
+std::size_t size_divisor = 1;
+
+/// Results by benchmark name: the counters and the wall time per iteration (s).
+struct Result {
+  double seconds = 0.0;
+  std::map<std::string, double> counters;
+};
+std::map<std::string, Result> results;
+
+class Collector : public benchmark::BenchmarkReporter {
+ public:
+  bool ReportContext(const Context&) override { return true; }
+  void ReportRuns(const std::vector<Run>& runs) override {
+    for (const auto& r : runs) {
+      if (r.error_occurred) continue;
+      Result& out = results[r.run_name.function_name];
+      out.seconds = r.real_accumulated_time / static_cast<double>(r.iterations);
+      for (const auto& [k, c] : r.counters) out.counters[k] = c.value;
+      std::fprintf(stderr, "  %-48s %10.3f ms\n", r.benchmark_name().c_str(), 1e3 * out.seconds);
+    }
+  }
+};
+
+int max_threads() { return omp_get_max_threads(); }
+
+void triad(benchmark::State& state) {
+  omp_set_num_threads(static_cast<int>(state.range(0)));
+  const std::size_t n = (std::size_t{1} << 24) / size_divisor;
+  std::vector<double> a(n, 1.0), b(n, 2.0), c(n, 3.0);
+  for (auto _ : state) {
+#pragma omp parallel for schedule(static)
+    for (std::size_t i = 0; i < n; ++i) a[i] = b[i] + 3.0 * c[i];
+    benchmark::DoNotOptimize(a.data());
+    benchmark::ClobberMemory();
+  }
+  state.counters["gbs"] = benchmark::Counter(24.0 * n * state.iterations() / 1e9, benchmark::Counter::kIsRate);
+}
+
+template <int Q>
+void update_in_place(benchmark::State& state) {
+  omp_set_num_threads(static_cast<int>(state.range(0)));
+  const std::size_t n = (std::size_t{1} << 27) / size_divisor / Q / 8 * 8;  // 1 GiB in all, beyond any cache
+  // One allocation, the streams at padded offsets, as the LBM stores its populations.
+  const std::size_t stride = n + 40;
+  std::vector<double> f(Q * stride, 1.0);
+  std::array<double*, Q> p{};
+  for (int q = 0; q < Q; ++q) p[q] = f.data() + q * stride;
+  for (auto _ : state) {
+#pragma omp parallel for simd schedule(static)
+    for (std::size_t i = 0; i < n; ++i) {
+      _Pragma("GCC unroll 19") for (int q = 0; q < Q; ++q) p[q][i] = 0.999 * p[q][i] + 1e-3;
+    }
+    benchmark::ClobberMemory();
+  }
+  state.counters["gbs"] = benchmark::Counter(2.0 * Q * 8.0 * n * state.iterations() / 1e9, benchmark::Counter::kIsRate);
+}
+
+template <class L>
+void lbm_step(benchmark::State& state, Grid<L::D> grid, bool fast) {
+  omp_set_num_threads(static_cast<int>(state.range(0)));
+  lbm::Fluid<L> fluid(grid, {lbm::CollisionKind::regularized, 0.51, 3.0 / 16});
+  for (auto _ : state) {
+    if (fast) fluid.collide_stream();
+    else fluid.collide_stream_reference();
+    fluid.update_macroscopic();
+  }
+  state.counters["mlups"] =
+      benchmark::Counter(static_cast<double>(grid.size()) * state.iterations() / 1e6, benchmark::Counter::kIsRate);
+}
+
+template <int D>
+struct IbCase {
+  Structure<D> s;
+  Grid<D> grid;
+};
+
+IbCase<2> tank2d_case() {
+  Tank2D t = build_tank2d(Tank2DParams{});
+  return {t.structure, t.grid};
+}
+IbCase<3> loop3d_case() {
+  Loop3D l = build_loop3d(Loop3DParams{});
+  return {l.structure, l.grid};
+}
+
+/// part 0: stencils, 1: spread, 2: interpolate.
+template <int D>
+void ib(benchmark::State& state, IbCase<D> (*make)(), int part) {
+  omp_set_num_threads(static_cast<int>(state.range(0)));
+  IbCase<D> c = make();
+  const DeltaKernel kernel = make_kernel(KernelKind::cosine4);
+  Stencils<D> st(kernel, c.grid, c.s.position);
+  VectorField<D> field(c.grid);
+  for (int d = 0; d < D; ++d)
+    for (std::size_t i = 0; i < c.grid.storage_size(); ++i) field.component(d)[i] = std::sin(0.001 * i + d);
+  Points<D> F, U;
+  compute_forces(c.s, F);
+  F.setRandom();
+  for (auto _ : state) {
+    if (part == 0) st.update(kernel, c.grid, c.s.position);
+    else if (part == 1) spread(st, F, c.s.measure, field);
+    else interpolate(st, field, U);
+    benchmark::ClobberMemory();
+  }
+  const double markers = static_cast<double>(c.s.position.cols());
+  state.counters["ns_per_marker"] = benchmark::Counter(markers * state.iterations() / 1e9,
+                                                       benchmark::Counter::kIsRate | benchmark::Counter::kInvert);
+  state.counters["markers"] = markers;
+}
+
+template <int D>
+void spectral_step(benchmark::State& state, Grid<D> grid) {
+  omp_set_num_threads(static_cast<int>(state.range(0)));
+  spectral::Fluid<D> fluid(grid, 1.0, 0.01, 0.0005);
+  VectorField<D> u(grid), f(grid);
+  for (int d = 0; d < D; ++d)
+    for (std::size_t i = 0; i < grid.storage_size(); ++i) u.component(d)[i] = std::sin(0.01 * i + d);
+  fluid.set_velocity(u);
+  for (auto _ : state) {
+    fluid.half_step(f);
+    fluid.full_step(f);
+  }
+}
+
+/// The FFTs of one spectral step: 2 stages x (D forward + D inverse), the same plans.
+template <int D>
+void spectral_ffts(benchmark::State& state, Grid<D> grid) {
+  omp_set_num_threads(static_cast<int>(state.range(0)));
+  std::array<int, D> dims{};
+  for (int d = 0; d < D; ++d) dims[d] = grid.cells[D - 1 - d];
+  const std::size_t modes = grid.size() / grid.cells[0] * (grid.cells[0] / 2 + 1);
+  std::vector<std::vector<double>> real(D, std::vector<double>(grid.size(), 1.0));
+  std::vector<std::vector<std::complex<double>>> spec(D, std::vector<std::complex<double>>(modes));
+  const unsigned flags = FFTW_ESTIMATE | FFTW_UNALIGNED;
+  fftw_plan fwd = fftw_plan_dft_r2c(D, dims.data(), real[0].data(), reinterpret_cast<fftw_complex*>(spec[0].data()), flags);
+  fftw_plan inv = fftw_plan_dft_c2r(D, dims.data(), reinterpret_cast<fftw_complex*>(spec[0].data()), real[0].data(), flags);
+  for (auto _ : state) {
+    for (int stage = 0; stage < 2; ++stage) {
+#pragma omp parallel for schedule(static)
+      for (int d = 0; d < D; ++d) fftw_execute_dft_r2c(fwd, real[d].data(), reinterpret_cast<fftw_complex*>(spec[d].data()));
+#pragma omp parallel for schedule(static)
+      for (int d = 0; d < D; ++d) fftw_execute_dft_c2r(inv, reinterpret_cast<fftw_complex*>(spec[d].data()), real[d].data());
+    }
+  }
+  fftw_destroy_plan(fwd);
+  fftw_destroy_plan(inv);
+}
+
+Grid<2> grid2(int nx, int ny, double h) {
+  Grid<2> g;
+  g.cells = {nx, ny};
+  g.h = h;
+  return g;
+}
+Grid<3> grid3(int nx, int ny, int nz, double h) {
+  Grid<3> g;
+  g.cells = {nx, ny, nz};
+  g.h = h;
+  return g;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  bool json = false, quick = false;
+  std::vector<char*> args{argv[0]};
+  for (int i = 1; i < argc; ++i) {
+    const std::string a = argv[i];
+    if (a == "--json") json = true;
+    else if (a == "--quick") quick = true;
+    else if (a == "-h" || a == "--help") {
+      std::printf("vpump_bench [--json] [--quick] [Google Benchmark options]\n"
+                  "  --json   print the results as JSON instead of the table\n"
+                  "  --quick  skip the out-of-cache LBM grids (for a smoke test)\n");
+      return 0;
+    } else args.push_back(argv[i]);
+  }
+  int bargc = static_cast<int>(args.size());
+  benchmark::Initialize(&bargc, args.data());
+  if (benchmark::ReportUnrecognizedArguments(bargc, args.data())) return 2;
+
+  const int tmax = max_threads();
+  std::vector<int> threads{1};
+  if (tmax > 1) threads.push_back(tmax);
+  const double min_time = quick ? 0.01 : 0.5;
+  if (quick) size_divisor = 16;
+  auto reg = [&](const std::string& name, auto fn) {
+    for (int t : threads)
+      benchmark::RegisterBenchmark((name + "/threads:" + std::to_string(t)).c_str(), fn)
+          ->Arg(t)
+          ->UseRealTime()
+          ->MinTime(min_time)
+          ->Unit(benchmark::kMillisecond);
+  };
+  reg("triad", triad);
+  reg("update/9", update_in_place<9>);
+  reg("update/19", update_in_place<19>);
+  const double h2 = 20.0 / 512, h3 = 4.0 / 32;
+  for (bool fast : {true, false}) {
+    const std::string k = fast ? "fast" : "plain";
+    if (!quick) {
+      reg("lbm/d2q9/4096x2048/" + k, [=](benchmark::State& s) { lbm_step<lbm::D2Q9>(s, grid2(4096, 2048, h2), fast); });
+      reg("lbm/d3q19/256x128x128/" + k,
+          [=](benchmark::State& s) { lbm_step<lbm::D3Q19>(s, grid3(256, 128, 128, h3), fast); });
+    }
+    reg("lbm/d2q9/512x128/" + k, [=](benchmark::State& s) { lbm_step<lbm::D2Q9>(s, grid2(512, 128, h2), fast); });
+    reg("lbm/d3q19/32x128x64/" + k, [=](benchmark::State& s) { lbm_step<lbm::D3Q19>(s, grid3(32, 128, 64, h3), fast); });
+  }
+  const char* part[] = {"stencils", "spread", "interpolate"};
+  for (int p = 0; p < 3; ++p) {
+    reg(std::string("ib/tank2d/") + part[p], [=](benchmark::State& s) { ib<2>(s, tank2d_case, p); });
+    reg(std::string("ib/loop3d/") + part[p], [=](benchmark::State& s) { ib<3>(s, loop3d_case, p); });
+  }
+  reg("spectral/tank2d/step", [=](benchmark::State& s) { spectral_step<2>(s, grid2(512, 128, h2)); });
+  reg("spectral/tank2d/ffts", [=](benchmark::State& s) { spectral_ffts<2>(s, grid2(512, 128, h2)); });
+  reg("spectral/loop3d/step", [=](benchmark::State& s) { spectral_step<3>(s, grid3(32, 128, 64, h3)); });
+  reg("spectral/loop3d/ffts", [=](benchmark::State& s) { spectral_ffts<3>(s, grid3(32, 128, 64, h3)); });
+
+  std::fprintf(stderr, "vpump_bench: %d thread(s) at most; wall time per iteration:\n", tmax);
+  Collector collector;
+  benchmark::RunSpecifiedBenchmarks(&collector);
+  benchmark::Shutdown();
+
+  auto get = [&](const std::string& name, const std::string& counter) {
+    const auto it = results.find(name);
+    if (it == results.end()) return double(NAN);
+    if (counter.empty()) return it->second.seconds;
+    const auto c = it->second.counters.find(counter);
+    return c == it->second.counters.end() ? double(NAN) : c->second;
+  };
+  nlohmann::json out;
+  out["threads_max"] = tmax;
+  out["fma"] = lbm::compiled_with_fma();
+  const std::string T = "/threads:" + std::to_string(tmax), T1 = "/threads:1";
+  out["stream_triad_gbs"] = get("triad" + T, "gbs");
+  out["stream_triad_gbs_1thread"] = get("triad" + T1, "gbs");
+  const std::string big2 = quick ? "512x128" : "4096x2048", big3 = quick ? "32x128x64" : "256x128x128";
+  for (const auto& [lat, q, big, model] : {std::tuple{std::string("d2q9"), 9, big2, std::string("512x128")},
+                                          std::tuple{std::string("d3q19"), 19, big3, std::string("32x128x64")}}) {
+    nlohmann::json& j = out[lat];
+    const double bw = get("update/" + std::to_string(q) + T, "gbs");
+    j["update_gbs"] = bw;
+    j["bound_mlups"] = bw * 1e9 / (2.0 * q * 8.0) / 1e6;                 // in place: read + write each population
+    j["two_grid_bound_mlups"] = bw * 1e9 / (3.0 * q * 8.0) / 1e6;        // plus the write-allocate of a second grid
+    j["grid"] = big;
+    j["mlups"] = get("lbm/" + lat + "/" + big + "/fast" + T, "mlups");
+    j["mlups_1thread"] = get("lbm/" + lat + "/" + big + "/fast" + T1, "mlups");
+    j["plain_mlups"] = get("lbm/" + lat + "/" + big + "/plain" + T, "mlups");
+    j["model_grid"] = model;
+    j["model_mlups"] = get("lbm/" + lat + "/" + model + "/fast" + T, "mlups");
+    j["model_mlups_1thread"] = get("lbm/" + lat + "/" + model + "/fast" + T1, "mlups");
+    j["fraction_of_bound"] = j["mlups"].get<double>() / j["bound_mlups"].get<double>();
+  }
+  for (const std::string model : {"tank2d", "loop3d"}) {
+    nlohmann::json& j = out["ib"][model];
+    double total = 0.0;
+    for (const char* p : part) {
+      j[std::string(p) + "_ns_per_marker"] = get("ib/" + model + "/" + p + T, "ns_per_marker");
+      total += j[std::string(p) + "_ns_per_marker"].get<double>();
+    }
+    j["markers"] = get("ib/" + model + "/spread" + T, "markers");
+    j["ns_per_marker"] = total;
+    nlohmann::json& s = out["spectral"][model];
+    s["step_ms"] = 1e3 * get("spectral/" + model + "/step" + T, "");
+    s["ffts_ms"] = 1e3 * get("spectral/" + model + "/ffts" + T, "");
+    s["step_over_ffts"] = s["step_ms"].get<double>() / s["ffts_ms"].get<double>();
+  }
+  // The headline: spreading plus interpolation plus stencils per marker, tank2d.
+  out["ib"]["ns_per_marker"] = out["ib"]["tank2d"]["ns_per_marker"];
+
+  if (json) {
+    std::printf("%s\n", out.dump(2).c_str());
+    return 0;
+  }
+  fmt::print("vpump_bench: {} thread(s), FMA {}\n", tmax, lbm::compiled_with_fma() ? "on" : "off");
+  fmt::print("  STREAM triad            {:8.1f} GB/s ({:.1f} on 1 thread)\n", out["stream_triad_gbs"].get<double>(),
+             out["stream_triad_gbs_1thread"].get<double>());
+  for (const std::string lat : {"d2q9", "d3q19"}) {
+    const auto& j = out[lat];
+    fmt::print("  {:<6} in-place update {:8.1f} GB/s -> bound {:7.1f} MLUPS in place, {:7.1f} two-grid\n", lat,
+               j["update_gbs"].get<double>(), j["bound_mlups"].get<double>(), j["two_grid_bound_mlups"].get<double>());
+    fmt::print("  {:<6} {:>12}      {:8.1f} MLUPS ({:.0f}% of the in-place bound; 1 thread {:.1f}; plain kernel {:.1f})\n",
+               lat, j["grid"].get<std::string>(), j["mlups"].get<double>(), 100 * j["fraction_of_bound"].get<double>(),
+               j["mlups_1thread"].get<double>(), j["plain_mlups"].get<double>());
+    fmt::print("  {:<6} {:>12}      {:8.1f} MLUPS (the model's grid; 1 thread {:.1f})\n", lat,
+               j["model_grid"].get<std::string>(), j["model_mlups"].get<double>(),
+               j["model_mlups_1thread"].get<double>());
+  }
+  for (const std::string model : {"tank2d", "loop3d"}) {
+    const auto& j = out["ib"][model];
+    fmt::print("  IB {:<7} {:6.0f} markers: stencils {:6.1f}, spread {:6.1f}, interpolate {:6.1f} ns/marker\n", model,
+               j["markers"].get<double>(), j["stencils_ns_per_marker"].get<double>(),
+               j["spread_ns_per_marker"].get<double>(), j["interpolate_ns_per_marker"].get<double>());
+    const auto& s = out["spectral"][model];
+    fmt::print("  spectral {:<7} step {:7.2f} ms, its FFTs {:7.2f} ms: {:.2f}x\n", model, s["step_ms"].get<double>(),
+               s["ffts_ms"].get<double>(), s["step_over_ffts"].get<double>());
+  }
+  return 0;
+}

@@ -12,9 +12,10 @@
 // subtract, and the same code runs on kLanes nodes per instruction.
 //
 // The arithmetic is the reference's, term by term and in the same order,
-// minus the terms that are exactly zero. Results therefore equal the
-// reference to the last bit, up to the sign of zeros; the test
-// `LbmFast.MatchesTheReferenceKernel*` asserts it.
+// minus the terms that are exactly zero. Without FMA the results therefore
+// equal the reference to the last bit, up to the sign of zeros; with FMA the
+// compiler contracts the scalar and the vector code differently and they agree
+// to rounding. The test `FastKernel.MatchesTheReferenceKernel*` asserts both.
 #include <array>
 #include <utility>
 

@@ -3,12 +3,20 @@
 //   spread:      f(x) += sum_k F_k delta_h(x - X_k) dA_k
 //   interpolate: U_k   = sum_x u(x) delta_h(x - X_k) h^D
 // They are exact adjoints, <S F, u> h^D = <F, J u>_dA, and spreading conserves
-// the total force. Both are deterministic whatever the thread count: spreading
-// runs markers in a fixed order, interpolation writes one marker per iteration.
+// the total force. Both are deterministic whatever the thread count.
+// Interpolation writes one marker per iteration. Spreading is coloured: the
+// markers are binned into an even number of slabs along the grid's longest
+// axis (the models' structures spread along it, so the slabs share the work),
+// each at least a kernel support wide, so the stencils of two slabs of the same parity
+// never share a node. The even slabs are spread in parallel, then the odd ones,
+// each slab's markers in index order; every node therefore receives its
+// contributions in one fixed order, whatever the number of threads.
+// `spread_reference` is the plain serial loop over all markers, the test oracle.
 //
 // The separable weights of every marker are computed once per position
 // (Stencils) and shared by the spreading of one step and the interpolation of
 // the next, which see the same marker positions.
+#include <algorithm>
 #include <array>
 #include <cmath>
 #include <vector>
@@ -49,8 +57,16 @@ class Stencils {
         for (int a = 0; a < support_; ++a) st.node[d][a] = grid.wrap(first + a, d);
       }
     }
+    build_slabs();
   }
   [[nodiscard]] int support() const { return support_; }
+  /// Number of colouring slabs along the longest axis (even), or 0 if the grid is too thin to colour.
+  [[nodiscard]] int slabs() const { return slabs_; }
+  /// The markers of slab s, in index order.
+  template <class Visit>
+  void for_each_marker_in_slab(int s, Visit&& visit) const {
+    for (int m = slab_start_[s]; m < slab_start_[s + 1]; ++m) visit(static_cast<std::size_t>(slab_marker_[m]));
+  }
   [[nodiscard]] std::size_t size() const { return stencils_.size(); }
   [[nodiscard]] const MarkerStencil<D>& operator[](std::size_t k) const { return stencils_[k]; }
   [[nodiscard]] const Grid<D>& grid() const { return grid_; }
@@ -72,14 +88,76 @@ class Stencils {
   }
 
  private:
+  void build_slabs() {
+    // Slabs of width n / slabs (the last one takes the remainder), at least
+    // one support wide. A stencil starting in slab s covers part of s and s + 1
+    // only, so an even slab count keeps same-parity slabs apart across the wrap.
+    int axis = 0;
+    for (int d = 1; d < D; ++d)
+      if (grid_.cells[d] > grid_.cells[axis]) axis = d;
+    const int n = grid_.cells[axis];
+    // At most 32 slabs: enough to balance a few threads, few enough that a
+    // small structure (tank2d's 6070 markers) is not swamped by task overhead.
+    slabs_ = std::min(n / std::max(support_, 1), 32);
+    if (slabs_ % 2) --slabs_;
+    if (slabs_ < 2) {
+      slabs_ = 0;
+      return;
+    }
+    const int width = n / slabs_;
+    const int markers = static_cast<int>(stencils_.size());
+    slab_start_.assign(slabs_ + 1, 0);
+    slab_marker_.resize(markers);
+    std::vector<int> slab_of(markers);
+    for (int k = 0; k < markers; ++k) {
+      slab_of[k] = std::min(stencils_[k].node[axis][0] / width, slabs_ - 1);
+      ++slab_start_[slab_of[k] + 1];
+    }
+    for (int s = 0; s < slabs_; ++s) slab_start_[s + 1] += slab_start_[s];
+    std::vector<int> fill(slab_start_.begin(), slab_start_.end() - 1);
+    for (int k = 0; k < markers; ++k) slab_marker_[fill[slab_of[k]]++] = k;  // stable: index order per slab
+  }
+
   int support_ = 4;
   Grid<D> grid_{};
   std::vector<MarkerStencil<D>> stencils_;
+  int slabs_ = 0;
+  std::vector<int> slab_start_, slab_marker_;
 };
 
-/// Adds the spread force density of F (force per unit measure) to `force`.
+/// Runs spread_one(k) over all markers in the coloured order (see the top of this file).
+template <int D, class SpreadOne>
+void for_each_marker_coloured(const Stencils<D>& stencils, SpreadOne&& spread_one) {
+  const int slabs = stencils.slabs();
+  if (slabs == 0) {
+    for (std::size_t k = 0; k < stencils.size(); ++k) spread_one(k);
+    return;
+  }
+  for (int colour = 0; colour < 2; ++colour) {
+#pragma omp parallel for schedule(dynamic, 1)
+    for (int pair = 0; pair < slabs / 2; ++pair) stencils.for_each_marker_in_slab(2 * pair + colour, spread_one);
+  }
+}
+
+/// Adds the spread force density of F (force per unit measure) to `force`, coloured and parallel.
 template <int D>
 void spread(const Stencils<D>& stencils, const Points<D>& F, const Eigen::VectorXd& measure, VectorField<D>& force) {
+  const double inv_hd = 1.0 / std::pow(force.grid().h, D);
+  std::array<double*, D> f{};
+  for (int d = 0; d < D; ++d) f[d] = force.component(d);
+  for_each_marker_coloured(stencils, [&](std::size_t k) {
+    std::array<double, D> amount{};
+    for (int d = 0; d < D; ++d) amount[d] = F(d, k) * measure(k) * inv_hd;
+    stencils.for_each_node(k, [&](std::size_t idx, double w) {
+      for (int d = 0; d < D; ++d) f[d][idx] += w * amount[d];
+    });
+  });
+}
+
+/// The plain serial spreading, markers in index order: the oracle of `spread`.
+template <int D>
+void spread_reference(const Stencils<D>& stencils, const Points<D>& F, const Eigen::VectorXd& measure,
+                      VectorField<D>& force) {
   const double inv_hd = 1.0 / std::pow(force.grid().h, D);
   std::array<double*, D> f{};
   for (int d = 0; d < D; ++d) f[d] = force.component(d);
@@ -114,10 +192,10 @@ template <int D>
 void spread_component(const Stencils<D>& stencils, const Points<D>& F, int a, const Eigen::VectorXd& measure,
                       double* field) {
   const double inv_hd = 1.0 / std::pow(stencils.grid().h, D);
-  for (std::size_t k = 0; k < stencils.size(); ++k) {
+  for_each_marker_coloured(stencils, [&](std::size_t k) {
     const double amount = F(a, k) * measure(k) * inv_hd;
     stencils.for_each_node(k, [&](std::size_t idx, double w) { field[idx] += w * amount; });
-  }
+  });
 }
 
 /// U(a, k) = sum_x u(x) delta_h(x - X_k) h^D on one scalar grid.

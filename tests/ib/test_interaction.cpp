@@ -1,7 +1,10 @@
 // Spreading and interpolation are exact adjoints and spreading conserves force.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <random>
+
+#include <omp.h>
 
 #include "ib/interaction.hpp"
 
@@ -111,4 +114,55 @@ TEST(Interaction, MacSpreadAndInterpolateAreAdjoint) {
   interpolate(st, c, U);
   EXPECT_NEAR(U.minCoeff(), 1.5, 1e-14);
   EXPECT_NEAR(U.maxCoeff(), 1.5, 1e-14);
+}
+
+namespace {
+/// Coloured parallel spreading against the serial oracle: equal to rounding
+/// (the same sums in another order: each node gets at most markers * 16
+/// (2D) or 64 (3D) terms of size |F| dA / h^D, so the difference is a few ulps
+/// of the largest node value), and bitwise the same on 1 and 2 threads.
+template <int D>
+void check_coloured_spread(std::array<int, D> cells, int markers) {
+  Grid<D> g;
+  g.cells = cells;
+  g.h = 0.25;
+  const DeltaKernel kernel = make_kernel("cosine4");
+  std::mt19937 rng(11);
+  std::uniform_real_distribution<double> uni(0.0, 1.0);
+  Points<D> X(D, markers), F(D, markers);
+  Eigen::VectorXd dA(markers);
+  for (int k = 0; k < markers; ++k) {
+    for (int d = 0; d < D; ++d) {
+      X(d, k) = uni(rng) * g.cells[d] * g.h;  // every slab, the seams included
+      F(d, k) = uni(rng) - 0.5;
+    }
+    dA(k) = 0.01 + uni(rng) * 0.02;
+  }
+  const Stencils<D> st(kernel, g, X);
+  ASSERT_GE(st.slabs(), 2);
+  ASSERT_EQ(st.slabs() % 2, 0);
+  VectorField<D> plain(g), one(g), two(g);
+  spread_reference(st, F, dA, plain);
+  omp_set_num_threads(1);
+  spread(st, F, dA, one);
+  omp_set_num_threads(2);
+  spread(st, F, dA, two);
+  double worst = 0.0, largest = 0.0;
+  for (int d = 0; d < D; ++d)
+    for (std::size_t i = 0; i < g.storage_size(); ++i) {
+      worst = std::max(worst, std::abs(one.component(d)[i] - plain.component(d)[i]));
+      largest = std::max(largest, std::abs(plain.component(d)[i]));
+      ASSERT_EQ(one.component(d)[i], two.component(d)[i]) << "component " << d << " node " << i;
+    }
+  EXPECT_GT(largest, 0.0);
+  EXPECT_LE(worst, 1e-13 * largest);
+}
+}  // namespace
+
+TEST(Interaction, ColouredSpreadMatchesTheSerialOneAndIgnoresTheThreadCount2D) {
+  check_coloured_spread<2>({42, 22}, 3000);  // slabs along x: 10, the last one 6 wide
+}
+
+TEST(Interaction, ColouredSpreadMatchesTheSerialOneAndIgnoresTheThreadCount3D) {
+  check_coloured_spread<3>({12, 10, 17}, 3000);  // slabs along z: 4, the last one 5 wide
 }

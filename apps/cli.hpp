@@ -1,6 +1,6 @@
 #pragma once
 // The command line shared by the solvers (spec/interface.md):
-//   PROGRAM CONFIG.ini [--set SECTION.KEY=VALUE]... [--out DIR] [--threads N] [--quiet] [--check]
+//   PROGRAM CONFIG.ini [--set SECTION.KEY=VALUE]... [--out DIR] [--threads N] [--quiet] [--check] [--force]
 #include <functional>
 #include <string>
 #include <vector>
@@ -14,6 +14,7 @@ struct RunOptions {
   int threads = 0;  // 0: OpenMP's default
   bool quiet = false;
   bool check = false;  // validate only: build the model and the solver, write nothing
+  bool force = false;  // reuse a run folder that holds an earlier run (its run files are removed first)
 };
 
 /// Parses argv, then calls `run`; maps InputError to exit 2, NumericalError to 3,

@@ -650,7 +650,7 @@ int run_case(Config& config, const RunOptions& options, Clock::time_point wall0)
   const long steps = static_cast<long>(std::ceil(settings.t_end / dt - 1e-9));
   const double period = model.timing().period();
 
-  const RunFolder folder = RunFolder::create(settings.out, config, settings.field_interval > 0);
+  const RunFolder folder = RunFolder::create(settings.out, config, settings.field_interval > 0, options.force);
   if (!options.quiet) {
     std::cerr << fmt::format("{}: {}, kernel {}\n", Solver::program, model.describe(), settings.kernel.name());
     std::cerr << "  " << solver.describe() << ", " << steps << " steps -> " << folder.path << "\n";
@@ -757,7 +757,10 @@ int run_case(Config& config, const RunOptions& options, Clock::time_point wall0)
     }
   } catch (const NumericalError& e) {
     // The last state that passed the guards first, then the series and a summary saying what happened.
-    if (!fields) fields = std::make_unique<FieldWriter<Case>>(RunFolder::create(settings.out, config, true), model);
+    if (!fields) {
+      folder.ensure_fields();
+      fields = std::make_unique<FieldWriter<Case>>(folder, model);
+    }
     fields->write("last_finite", last);
     flush_all();
     summary["status"] = "numerical_failure";

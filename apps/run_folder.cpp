@@ -2,6 +2,7 @@
 
 #include <filesystem>
 #include <fmt/format.h>
+#include <fmt/ranges.h>
 
 #include "core/error.hpp"
 #include "output/summary.hpp"
@@ -14,11 +15,27 @@ std::string run_folder_path(const std::string& out, const Config& config) {
   return path;
 }
 
-RunFolder RunFolder::create(const std::string& path, const Config& config, bool with_fields) {
+const std::vector<std::string>& RunFolder::run_files() {
+  static const std::vector<std::string> files{"summary.json", "series.h5", "config.resolved.ini", "fields"};
+  return files;
+}
+
+RunFolder RunFolder::create(const std::string& path, const Config& config, bool with_fields, bool force) {
   namespace fs = std::filesystem;
   std::error_code ec;
   if (fs::exists(path) && !fs::is_directory(path))
     throw InputError(fmt::format("{}: run folder exists and is not a folder; accepted: a new or existing folder", path));
+  std::vector<std::string> earlier;
+  for (const auto& name : run_files())
+    if (fs::exists(fs::path(path) / name)) earlier.push_back(name);
+  if (!earlier.empty() && !force)
+    throw InputError(fmt::format("{}: run folder holds an earlier run ({}); accepted: a new or empty folder, "
+                                 "or --force to replace that run's files",
+                                 path, fmt::join(earlier, ", ")));
+  for (const auto& name : earlier) {
+    fs::remove_all(fs::path(path) / name, ec);
+    if (ec) throw InputError(fmt::format("{}/{}: cannot remove the earlier run's file: {}", path, name, ec.message()));
+  }
   fs::create_directories(path, ec);
   if (ec) throw InputError(fmt::format("{}: cannot create run folder: {}", path, ec.message()));
   RunFolder rf{path, path + "/fields"};
@@ -28,6 +45,12 @@ RunFolder RunFolder::create(const std::string& path, const Config& config, bool 
   }
   write_text(rf.file("config.resolved.ini"), config.resolved_ini());
   return rf;
+}
+
+void RunFolder::ensure_fields() const {
+  std::error_code ec;
+  std::filesystem::create_directories(fields, ec);
+  if (ec) throw InputError(fmt::format("{}: cannot create folder: {}", fields, ec.message()));
 }
 
 }  // namespace vpump

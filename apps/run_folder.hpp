@@ -1,6 +1,7 @@
 #pragma once
 // The run folder of spec/interface.md: created only after all input is valid.
 #include <string>
+#include <vector>
 
 #include "core/config.hpp"
 
@@ -9,8 +10,15 @@ namespace vpump {
 struct RunFolder {
   std::string path;
   std::string fields;  // path + "/fields"
-  /// Creates the folder and fields/ and writes config.resolved.ini.
-  static RunFolder create(const std::string& path, const Config& config, bool with_fields);
+  /// Creates the folder and fields/ and writes config.resolved.ini. A folder
+  /// that already holds a run's files (run_files()) is refused with InputError
+  /// (exit 2, nothing touched) unless `force`, which removes those files first:
+  /// a run never mixes its files with another run's.
+  static RunFolder create(const std::string& path, const Config& config, bool with_fields, bool force);
+  /// Makes sure fields/ exists (a failing run writes its last state there).
+  void ensure_fields() const;
+  /// The entries a run writes into its folder.
+  static const std::vector<std::string>& run_files();
   [[nodiscard]] std::string file(const std::string& name) const { return path + "/" + name; }
 };
 

@@ -237,3 +237,30 @@ TEST(LoopRun, LeftAndRightThirdsGiveMirrorImageFlows) {
     EXPECT_LT(middle, 1e-8 * scale);
   }
 }
+
+TEST(LbmRun, AnEarlierRunIsRefusedWithoutForceAndReplacedWithIt) {
+  const auto out = scratch_dir("reuse");
+  const std::string args = shipped("tank2d.ini") +
+                           " --set 'domain.cells=128 32' --set time.t_end=0.01 --set output.field_interval=0.005"
+                           " --quiet --out " + out.string();
+  ASSERT_EQ(run_command(args).status, 0);
+  auto read = [](const std::filesystem::path& p) {
+    std::ifstream in(p);
+    return std::string(std::istreambuf_iterator<char>(in), {});
+  };
+  const std::string first = read(out / "summary.json");
+  // A second run into the same folder: exit 2, a message naming the folder and --force, nothing touched.
+  const auto again = run_command(args + " --set pump.frequency=3");
+  EXPECT_EQ(again.status, 2);
+  EXPECT_NE(again.err.find(out.string()), std::string::npos) << again.err;
+  EXPECT_NE(again.err.find("--force"), std::string::npos) << again.err;
+  EXPECT_EQ(read(out / "summary.json"), first);
+  // With --force the earlier run's files go first: the new summary, and no stale field dumps.
+  std::ofstream(out / "fields" / "stale_from_earlier_run.vti") << "x";
+  const auto forced = run_command(args + " --set pump.frequency=3 --force");
+  ASSERT_EQ(forced.status, 0) << forced.err;
+  const auto s = nlohmann::json::parse(read(out / "summary.json"));
+  EXPECT_EQ(s["frequency"], 3.0);
+  EXPECT_FALSE(std::filesystem::exists(out / "fields" / "stale_from_earlier_run.vti"));
+  EXPECT_TRUE(std::filesystem::exists(out / "fields" / "tank2d.pvd"));
+}

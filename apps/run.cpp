@@ -4,8 +4,10 @@
 #include <omp.h>
 
 #include <algorithm>
+#include <atomic>
 #include <chrono>
 #include <cmath>
+#include <csignal>
 #include <fmt/format.h>
 #include <iostream>
 #include <memory>
@@ -31,6 +33,31 @@ namespace vpump {
 namespace {
 
 using Clock = std::chrono::steady_clock;
+
+/// The signal (SIGINT or SIGTERM) that asked the run to stop, or 0. The
+/// handler only records it; the step loop stops at the end of the step.
+volatile std::sig_atomic_t stop_signal = 0;
+extern "C" void record_stop_signal(int sig) { stop_signal = sig; }
+
+/// Installs the handlers for one run, and puts the old ones back after it.
+class StopSignals {
+ public:
+  StopSignals() {
+    stop_signal = 0;
+    old_int_ = std::signal(SIGINT, record_stop_signal);
+    old_term_ = std::signal(SIGTERM, record_stop_signal);
+  }
+  ~StopSignals() {
+    std::signal(SIGINT, old_int_);
+    std::signal(SIGTERM, old_term_);
+  }
+  StopSignals(const StopSignals&) = delete;
+  StopSignals& operator=(const StopSignals&) = delete;
+
+ private:
+  void (*old_int_)(int) = SIG_DFL;
+  void (*old_term_)(int) = SIG_DFL;
+};
 double seconds_since(Clock::time_point t0) { return std::chrono::duration<double>(Clock::now() - t0).count(); }
 std::string exact(double v) { return fmt::format("{:.17g}", v); }
 
@@ -724,8 +751,34 @@ int run_case(Config& config, const RunOptions& options, Clock::time_point wall0)
   const auto loop0 = Clock::now();
 
   nlohmann::json summary = {{"solver", Solver::name}, {"model", Case::name}, {"dt", dt}};
+  const StopSignals stop_signals;
   try {
     for (long n = 1; n <= steps; ++n) {
+      if (stop_signal != 0) {
+        // SIGINT or SIGTERM: keep what was computed. The series up to the last
+        // whole step, the current state as VTK, and a summary that says so.
+        const int sig = stop_signal;
+        last.X = X;
+        last.t = solver.time();
+        solver.snapshot(last);
+        folder.ensure_fields();
+        if (!fields) fields = std::make_unique<FieldWriter<Case>>(folder, model);
+        fields->write("interrupted", last);
+        flush_all();
+        summary["status"] = "interrupted";
+        summary["signal"] = sig == SIGINT ? "SIGINT" : "SIGTERM";
+        summary["steps"] = n - 1;
+        summary["t_stopped"] = solver.time();
+        summary["net_flow"] = solver.time() > 0 ? nlohmann::json(flux_integral / solver.time()) : nlohmann::json(nullptr);
+        summary["frequency"] = model.timing().frequency;
+        summary["wall_seconds"] = seconds_since(wall0);
+        solver.summarize(summary);
+        write_json(folder.file("summary.json"), summary);
+        if (!options.quiet)
+          std::cerr << fmt::format("\n{}: stopped by {} at t = {:.6g} s; the series, the state and the summary are saved\n",
+                                   Solver::program, summary["signal"].get<std::string>(), solver.time());
+        return 128 + sig;
+      }
       solver.step();
       const Measured s = solver.section(model, X);
       if (!std::isfinite(s.flux) || !std::isfinite(s.pressure))

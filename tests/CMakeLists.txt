@@ -37,3 +37,7 @@ set_tests_properties(vpump_sweep.tiny_sweep PROPERTIES TIMEOUT 300)
 add_test(NAME vpump_bench.quick_json
          COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/apps/test_bench.py $<TARGET_FILE:vpump_bench>)
 set_tests_properties(vpump_bench.quick_json PROPERTIES ENVIRONMENT OMP_NUM_THREADS=2 TIMEOUT 600)
+add_test(NAME vpump_lbm.stops_cleanly_on_a_signal
+         COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/apps/test_signal.py $<TARGET_FILE:vpump_lbm>
+                 $<TARGET_FILE:vpump_spectral> ${PROJECT_SOURCE_DIR}/apps/tank2d.ini ${CMAKE_CURRENT_BINARY_DIR}/scratch_signal)
+set_tests_properties(vpump_lbm.stops_cleanly_on_a_signal PROPERTIES ENVIRONMENT OMP_NUM_THREADS=1 TIMEOUT 300)

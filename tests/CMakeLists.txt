@@ -41,3 +41,30 @@ add_test(NAME vpump_lbm.stops_cleanly_on_a_signal
          COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/apps/test_signal.py $<TARGET_FILE:vpump_lbm>
                  $<TARGET_FILE:vpump_spectral> ${PROJECT_SOURCE_DIR}/apps/tank2d.ini ${CMAKE_CURRENT_BINARY_DIR}/scratch_signal)
 set_tests_properties(vpump_lbm.stops_cleanly_on_a_signal PROPERTIES ENVIRONMENT OMP_NUM_THREADS=1 TIMEOUT 300)
+
+# The fuzz target of the INI and --set parsing (libFuzzer needs clang, which
+# scripts/install-deps installs). Built with clang beside the GCC build: it
+# compiles only core/config.cpp and apps/schema.cpp, which use nothing but the
+# C library inih and fmt. The test is bounded by a run count and a per-input
+# timeout (a hang is a failure), and starts from the corpus in tests/fuzz/corpus.
+find_program(VPUMP_CLANGXX NAMES clang++-14 clang++)
+if(VPUMP_CLANGXX)
+  set(fuzz_exe ${CMAKE_CURRENT_BINARY_DIR}/fuzz_config_parsing)
+  set(fuzz_sources ${CMAKE_CURRENT_SOURCE_DIR}/fuzz/fuzz_config.cpp ${PROJECT_SOURCE_DIR}/core/config.cpp
+                   ${PROJECT_SOURCE_DIR}/apps/schema.cpp)
+  add_custom_command(OUTPUT ${fuzz_exe}
+                     COMMAND ${VPUMP_CLANGXX} -std=c++20 -O1 -g -fsanitize=fuzzer,address,undefined
+                             -fno-sanitize-recover=undefined -I${PROJECT_SOURCE_DIR} ${fuzz_sources} -linih -lfmt
+                             -o ${fuzz_exe}
+                     DEPENDS ${fuzz_sources} ${PROJECT_SOURCE_DIR}/core/config.hpp ${PROJECT_SOURCE_DIR}/apps/schema.hpp
+                     COMMENT "Building the libFuzzer target fuzz_config with clang" VERBATIM)
+  add_custom_target(vpump_fuzz_config ALL DEPENDS ${fuzz_exe})
+  # A fresh output corpus each run (libFuzzer writes new inputs into the first
+  # folder); at most 20000 inputs or 120 s, whichever comes first.
+  set(fuzz_out ${CMAKE_CURRENT_BINARY_DIR}/fuzz_corpus)
+  add_test(NAME fuzz.config_and_set_parsing
+           COMMAND sh -c "rm -rf '${fuzz_out}' && mkdir -p '${fuzz_out}' && exec '${fuzz_exe}' -runs=20000 -max_total_time=120 -timeout=5 -max_len=4096 -seed=1 -print_final_stats=1 '${fuzz_out}' '${CMAKE_CURRENT_SOURCE_DIR}/fuzz/corpus'")
+  set_tests_properties(fuzz.config_and_set_parsing PROPERTIES TIMEOUT 600)
+else()
+  message(WARNING "clang++ not found: the fuzz test of the INI parsing is not built (scripts/install-deps installs it)")
+endif()

@@ -133,8 +133,13 @@ void for_each_marker_coloured(const Stencils<D>& stencils, SpreadOne&& spread_on
     for (std::size_t k = 0; k < stencils.size(); ++k) spread_one(k);
     return;
   }
+  // Threads only pay off for large structures: two parallel regions per
+  // spread cost more than spreading a few thousand markers (tank2d's 6070,
+  // a test membrane). The order is the coloured one either way, so the bits
+  // do not depend on the switch.
+  const bool parallel = stencils.size() >= 16384;
   for (int colour = 0; colour < 2; ++colour) {
-#pragma omp parallel for schedule(dynamic, 1)
+#pragma omp parallel for schedule(dynamic, 1) if (parallel)
     for (int pair = 0; pair < slabs / 2; ++pair) stencils.for_each_marker_in_slab(2 * pair + colour, spread_one);
   }
 }

@@ -160,9 +160,9 @@ void check_coloured_spread(std::array<int, D> cells, int markers) {
 }  // namespace
 
 TEST(Interaction, ColouredSpreadMatchesTheSerialOneAndIgnoresTheThreadCount2D) {
-  check_coloured_spread<2>({42, 22}, 3000);  // slabs along x: 10, the last one 6 wide
+  check_coloured_spread<2>({42, 22}, 20000);  // slabs along x: 10, the last one 6 wide; above the threshold for threads
 }
 
 TEST(Interaction, ColouredSpreadMatchesTheSerialOneAndIgnoresTheThreadCount3D) {
-  check_coloured_spread<3>({12, 10, 17}, 3000);  // slabs along z: 4, the last one 5 wide
+  check_coloured_spread<3>({12, 10, 17}, 20000);  // slabs along z: 4, the last one 5 wide
 }

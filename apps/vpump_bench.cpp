@@ -35,7 +35,6 @@
 
 #include "geometry/loop3d.hpp"
 #include "geometry/tank2d.hpp"
-#include "ib/forces.hpp"
 #include "ib/interaction.hpp"
 #include "ib/kernels.hpp"
 #include "lbm/fluid.hpp"
@@ -141,9 +140,8 @@ void ib(benchmark::State& state, IbCase<D> (*make)(), int part) {
   VectorField<D> field(c.grid);
   for (int d = 0; d < D; ++d)
     for (std::size_t i = 0; i < c.grid.storage_size(); ++i) field.component(d)[i] = std::sin(0.001 * i + d);
-  Points<D> F, U;
-  compute_forces(c.s, F);
-  F.setRandom();
+  Points<D> U;
+  const Points<D> F = Points<D>::Random(D, c.s.position.cols());
   for (auto _ : state) {
     if (part == 0) st.update(kernel, c.grid, c.s.position);
     else if (part == 1) spread(st, F, c.s.measure, field);

@@ -106,23 +106,24 @@ class Stencils {
     }
     const int width = n / slabs_;
     const int markers = static_cast<int>(stencils_.size());
+    // The buffers are members: this runs at every marker move, so it allocates only once.
     slab_start_.assign(slabs_ + 1, 0);
     slab_marker_.resize(markers);
-    std::vector<int> slab_of(markers);
+    slab_of_.resize(markers);
     for (int k = 0; k < markers; ++k) {
-      slab_of[k] = std::min(stencils_[k].node[axis][0] / width, slabs_ - 1);
-      ++slab_start_[slab_of[k] + 1];
+      slab_of_[k] = std::min(stencils_[k].node[axis][0] / width, slabs_ - 1);
+      ++slab_start_[slab_of_[k] + 1];
     }
     for (int s = 0; s < slabs_; ++s) slab_start_[s + 1] += slab_start_[s];
-    std::vector<int> fill(slab_start_.begin(), slab_start_.end() - 1);
-    for (int k = 0; k < markers; ++k) slab_marker_[fill[slab_of[k]]++] = k;  // stable: index order per slab
+    fill_.assign(slab_start_.begin(), slab_start_.end() - 1);
+    for (int k = 0; k < markers; ++k) slab_marker_[fill_[slab_of_[k]]++] = k;  // stable: index order per slab
   }
 
   int support_ = 4;
   Grid<D> grid_{};
   std::vector<MarkerStencil<D>> stencils_;
   int slabs_ = 0;
-  std::vector<int> slab_start_, slab_marker_;
+  std::vector<int> slab_start_, slab_marker_, slab_of_, fill_;
 };
 
 /// Runs spread_one(k) over all markers in the coloured order (see the top of this file).
@@ -144,19 +145,30 @@ void for_each_marker_coloured(const Stencils<D>& stencils, SpreadOne&& spread_on
   }
 }
 
+/// Spreads marker k's force density F(:, k) measure(k) / h^D onto the D components f.
+template <int D>
+inline void spread_marker(const Stencils<D>& stencils, const Points<D>& F, const Eigen::VectorXd& measure,
+                          double inv_hd, const std::array<double*, D>& f, std::size_t k) {
+  std::array<double, D> amount{};
+  for (int d = 0; d < D; ++d) amount[d] = F(d, k) * measure(k) * inv_hd;
+  stencils.for_each_node(k, [&](std::size_t idx, double w) {
+    for (int d = 0; d < D; ++d) f[d][idx] += w * amount[d];
+  });
+}
+
+template <int D>
+std::array<double*, D> components(VectorField<D>& field) {
+  std::array<double*, D> f{};
+  for (int d = 0; d < D; ++d) f[d] = field.component(d);
+  return f;
+}
+
 /// Adds the spread force density of F (force per unit measure) to `force`, coloured and parallel.
 template <int D>
 void spread(const Stencils<D>& stencils, const Points<D>& F, const Eigen::VectorXd& measure, VectorField<D>& force) {
   const double inv_hd = 1.0 / std::pow(force.grid().h, D);
-  std::array<double*, D> f{};
-  for (int d = 0; d < D; ++d) f[d] = force.component(d);
-  for_each_marker_coloured(stencils, [&](std::size_t k) {
-    std::array<double, D> amount{};
-    for (int d = 0; d < D; ++d) amount[d] = F(d, k) * measure(k) * inv_hd;
-    stencils.for_each_node(k, [&](std::size_t idx, double w) {
-      for (int d = 0; d < D; ++d) f[d][idx] += w * amount[d];
-    });
-  });
+  const auto f = components(force);
+  for_each_marker_coloured(stencils, [&](std::size_t k) { spread_marker<D>(stencils, F, measure, inv_hd, f, k); });
 }
 
 /// The plain serial spreading, markers in index order: the oracle of `spread`.
@@ -164,15 +176,8 @@ template <int D>
 void spread_reference(const Stencils<D>& stencils, const Points<D>& F, const Eigen::VectorXd& measure,
                       VectorField<D>& force) {
   const double inv_hd = 1.0 / std::pow(force.grid().h, D);
-  std::array<double*, D> f{};
-  for (int d = 0; d < D; ++d) f[d] = force.component(d);
-  for (std::size_t k = 0; k < stencils.size(); ++k) {
-    std::array<double, D> amount{};
-    for (int d = 0; d < D; ++d) amount[d] = F(d, k) * measure(k) * inv_hd;
-    stencils.for_each_node(k, [&](std::size_t idx, double w) {
-      for (int d = 0; d < D; ++d) f[d][idx] += w * amount[d];
-    });
-  }
+  const auto f = components(force);
+  for (std::size_t k = 0; k < stencils.size(); ++k) spread_marker<D>(stencils, F, measure, inv_hd, f, k);
 }
 
 /// U_k = sum_x u(x) delta_h(x - X_k) h^D for every marker.

@@ -80,6 +80,25 @@ void Fluid<L>::initialize(const ScalarField<D>& rho, const VectorField<D>& u) {
 }
 
 template <class L>
+void Fluid<L>::population_pointers(std::array<const double*, Q>& src, std::array<double*, Q>& dst) {
+  for (int q = 0; q < Q; ++q) {
+    src[q] = f_.data() + q * stride_;
+    dst[q] = f_next_.data() + q * stride_;
+  }
+}
+
+template <class L>
+auto Fluid<L>::destination_rows(int j, int k) const -> std::array<std::size_t, Q> {
+  std::array<std::size_t, Q> dest_row{};
+  for (int q = 0; q < Q; ++q) {
+    const int jj = grid_.wrap(j + L::c[q][1], 1);
+    const int kk = D == 3 ? grid_.wrap(k + L::c[q][2], D - 1) : 0;
+    dest_row[q] = grid_.index(0, jj, kk);
+  }
+  return dest_row;
+}
+
+template <class L>
 template <class C>
 void Fluid<L>::collide_stream_reference_with(const C& collision) {
   const Extent<D> e(grid_);
@@ -88,21 +107,12 @@ void Fluid<L>::collide_stream_reference_with(const C& collision) {
   for (int d = 0; d < D; ++d) force[d] = force_.component(d);
   std::array<const double*, Q> src{};
   std::array<double*, Q> dst{};
-  _Pragma("GCC unroll 19") for (int q = 0; q < Q; ++q) {
-    src[q] = f_.data() + q * stride_;
-    dst[q] = f_next_.data() + q * stride_;
-  }
+  population_pointers(src, dst);
 #pragma omp parallel for schedule(static)
   for (int row = 0; row < rows; ++row) {
     const int j = row % e.ny, k = row / e.ny;
-    // Storage index of x = 0 in the destination row of each population; x
-    // is contiguous, so only the first and last node of a row wrap in x.
-    std::array<std::size_t, Q> dest_row{};
-    _Pragma("GCC unroll 19") for (int q = 0; q < Q; ++q) {
-      const int jj = grid_.wrap(j + L::c[q][1], 1);
-      const int kk = D == 3 ? grid_.wrap(k + L::c[q][2], D - 1) : 0;
-      dest_row[q] = grid_.index(0, jj, kk);
-    }
+    // x is contiguous, so only the first and last node of a row wrap in x.
+    const std::array<std::size_t, Q> dest_row = destination_rows(j, k);
     const std::size_t base = grid_.index(0, j, k);
     // One node: gather its populations, collide, push them to the neighbours.
     auto node = [&](int i, bool edge) __attribute__((always_inline)) {
@@ -158,19 +168,11 @@ __attribute__((flatten)) void Fluid<L>::collide_stream_with(const C& collision) 
   for (int d = 0; d < D; ++d) force[d] = force_.component(d);
   std::array<const double*, Q> src{};
   std::array<double*, Q> dst{};
-  for (int q = 0; q < Q; ++q) {
-    src[q] = f_.data() + q * stride_;
-    dst[q] = f_next_.data() + q * stride_;
-  }
+  population_pointers(src, dst);
 #pragma omp parallel for schedule(static)
   for (int row = 0; row < rows; ++row) {
     const int j = row % e.ny, k = row / e.ny;
-    std::array<std::size_t, Q> dest_row{};
-    for (int q = 0; q < Q; ++q) {
-      const int jj = grid_.wrap(j + L::c[q][1], 1);
-      const int kk = D == 3 ? grid_.wrap(k + L::c[q][2], D - 1) : 0;
-      dest_row[q] = grid_.index(0, jj, kk);
-    }
+    const std::array<std::size_t, Q> dest_row = destination_rows(j, k);
     const std::size_t base = grid_.index(0, j, k);
     // One node at a time, with the x wrap: the row's two end nodes and the remainder.
     auto scalar_node = [&](int i) {

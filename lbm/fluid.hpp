@@ -73,6 +73,10 @@ class Fluid {
   void collide_stream_with(const C& collision);
   template <class C>
   void collide_stream_reference_with(const C& collision);
+  /// The Q population arrays of f_ (the kernels' source) and f_next_ (their destination).
+  void population_pointers(std::array<const double*, Q>& src, std::array<double*, Q>& dst);
+  /// Storage index of x = 0 in the destination row of each population, for source row (j, k).
+  [[nodiscard]] std::array<std::size_t, Q> destination_rows(int j, int k) const;
 
   Grid<D> grid_;
   CollisionParams collision_;

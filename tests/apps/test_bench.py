@@ -2,10 +2,10 @@
 """vpump_bench --quick --json: the interface keys are present and physically sensible.
 
 Asserted: every key of spec/interface.md is there and finite and positive; the
-in-place bound is the update bandwidth over 2 Q 8 B; the fast kernel beats the
-plain one on the model grids (it does fewer operations, so on any CPU it must
-not lose by more than timing noise: allowed down to 0.8x); the spectral step
-costs at least its FFTs. --quick is a smoke test of the tool, not a measurement.
+in-place bound is the update bandwidth over 2 Q 8 B; every kernel, IB and
+spectral figure is measured (finite, positive); the IB cases use the models'
+own structures. No speed is asserted: speeds belong in docs/performance.md.
+--quick is a smoke test of the tool, not a measurement.
 """
 import json
 import math
@@ -25,9 +25,11 @@ for path in ["stream_triad_gbs", "d2q9.mlups", "d2q9.bound_mlups", "d3q19.mlups"
 for lat, q in (("d2q9", 9), ("d3q19", 19)):
     b = j[lat]
     assert abs(b["bound_mlups"] - b["update_gbs"] * 1e3 / (2 * q * 8)) < 1e-9 * b["bound_mlups"], b
-    assert b["model_mlups"] > 0 and b["mlups"] >= 0.8 * b["plain_mlups"], b
+    for key in ("mlups", "mlups_1thread", "plain_mlups", "model_mlups", "model_mlups_1thread"):
+        assert math.isfinite(b[key]) and b[key] > 0, (lat, key, b)
 for model in ("tank2d", "loop3d"):
-    s = j["spectral"][model]
-    assert s["step_over_ffts"] > 1.0, s
+    for key in ("step_ms", "ffts_ms", "step_over_ffts"):
+        v = j["spectral"][model][key]
+        assert math.isfinite(v) and v > 0, (model, key, v)
     assert j["ib"][model]["markers"] == {"tank2d": 6070, "loop3d": 45192}[model]
 print("vpump_bench --quick --json: all keys present and consistent")

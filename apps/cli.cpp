@@ -23,6 +23,8 @@ int run_main(const std::string& program, const std::string& description, int arg
   app.add_flag("--force", opt.force,
                "reuse a run folder that holds an earlier run: its summary.json, series.h5, config.resolved.ini and "
                "fields/ are removed first");
+  app.add_option("--restart", opt.restart,
+                 "continue the run of this checkpoint.h5 in its run folder, with the configuration it was written with");
   try {
     app.parse(argc, argv);
   } catch (const CLI::CallForHelp& e) {

@@ -1,6 +1,6 @@
 #pragma once
 // The command line shared by the solvers (spec/interface.md):
-//   PROGRAM CONFIG.ini [--set SECTION.KEY=VALUE]... [--out DIR] [--threads N] [--quiet] [--check] [--force]
+//   PROGRAM CONFIG.ini [--set SECTION.KEY=VALUE]... [--out DIR] [--threads N] [--quiet] [--check] [--force] [--restart CHECKPOINT]
 #include <functional>
 #include <string>
 #include <vector>
@@ -15,6 +15,7 @@ struct RunOptions {
   bool quiet = false;
   bool check = false;  // validate only: build the model and the solver, write nothing
   bool force = false;  // reuse a run folder that holds an earlier run (its run files are removed first)
+  std::string restart;  // a checkpoint.h5 to continue from, in its own run folder
 };
 
 /// Parses argv, then calls `run`; maps InputError to exit 2, NumericalError to 3,

@@ -60,6 +60,15 @@ class LbmCoupling {
   [[nodiscard]] double ib_seconds() const { return ib_seconds_; }
   [[nodiscard]] const lbm::Fluid<L>& fluid() const { return fluid_; }
   [[nodiscard]] const lbm::UnitConverter& units() const { return units_; }
+  /// The fluid's state arrays (checkpoints); the structure is the caller's.
+  StateArrays state() { return fluid_.state(); }
+  /// After the state arrays and the structure were read back: the step count
+  /// and the IB time reached, and the stencils of the restored positions.
+  void restored(long steps, double ib_seconds) {
+    steps_ = steps;
+    ib_seconds_ = ib_seconds;
+    stencils_.update(kernel_, fluid_.grid(), s_.position);
+  }
 
  private:
   void interpolate_velocity() {
@@ -130,6 +139,14 @@ class SpectralCoupling {
   [[nodiscard]] double ib_seconds() const { return ib_seconds_; }
   spectral::Fluid<D>& fluid() { return fluid_; }
   [[nodiscard]] const spectral::Fluid<D>& fluid() const { return fluid_; }
+  StateArrays state() { return fluid_.state(); }
+  /// As LbmCoupling::restored.
+  void restored(long steps, double ib_seconds) {
+    steps_ = steps;
+    ib_seconds_ = ib_seconds;
+    fluid_.state_restored();
+    stencils_.update(kernel_, fluid_.grid(), s_.position);
+  }
 
  private:
   void interpolate_velocity(const VectorField<D>& u) { interpolate(stencils_, u, velocity_); }

@@ -8,6 +8,9 @@
 #include <chrono>
 #include <cmath>
 #include <csignal>
+#include <filesystem>
+#include <map>
+#include <sstream>
 #include <fmt/format.h>
 #include <iostream>
 #include <memory>
@@ -23,6 +26,7 @@
 #include "geometry/tank2d.hpp"
 #include "ib/kernels.hpp"
 #include "ib/section.hpp"
+#include "output/checkpoint.hpp"
 #include "output/series.hpp"
 #include "output/summary.hpp"
 #include "output/vortex.hpp"
@@ -73,6 +77,7 @@ struct RunSettings {
   long loop_bins = 100;
   long check_interval = 10;
   double field_interval = 0.0;
+  double checkpoint_interval = 0.0;
   std::string out;
 
   /// Either solver's step, derived or given, must fit in the run.
@@ -95,6 +100,8 @@ struct RunSettings {
     if (s.check_interval < 1) c.reject("diagnostics.check_interval", "a whole number of steps >= 1");
     s.field_interval = c.real("output.field_interval");
     if (s.field_interval < 0) c.reject("output.field_interval", "0 (no fields) or a positive interval in s");
+    s.checkpoint_interval = c.real("output.checkpoint_interval");
+    if (s.checkpoint_interval < 0) c.reject("output.checkpoint_interval", "0 (none) or a positive interval in s");
     s.out = run_folder_path(out_option, c);
     return s;
   }
@@ -182,6 +189,8 @@ struct Tank2DCase {
   std::vector<double> row(double t, const Measured& s, const Points<2>&) { return {t, s.flux, s.pressure, s.extra}; }
   void attributes(SeriesFile& f) const { f.attribute("flux_x", m.section.x); }
   void summarize(nlohmann::json& j) const { j["flux_x"] = m.section.x; }
+  void save(CheckpointWriter&) const {}  // no diagnostics accumulate in the model
+  void load(const CheckpointReader&) {}
   void write_markers(const std::string& path, const Points<2>& X) const {
     NodeArray tether{"tether_displacement", 1, std::vector<double>(m.structure.size())};
     for (int k = 0; k < m.structure.size(); ++k) tether.values[k] = (m.structure.target.col(k) - X.col(k)).norm();
@@ -257,6 +266,14 @@ struct Loop3DCase {
     j["pump_y"] = {m.pump.y_start(), m.pump.y_end()};
     j["amplitude"] = m.params.amplitude;
   }
+  void save(CheckpointWriter& w) const {
+    w.real("model.volume", volume);
+    w.real("model.volume_drift_max", max_drift);
+  }
+  void load(const CheckpointReader& r) {
+    volume = r.real("model.volume");
+    max_drift = r.real("model.volume_drift_max");
+  }
   void write_markers(const std::string& path, const Points<3>& X) const {
     const int na = m.rings, nc = m.ring_points;
     std::vector<std::array<int, 4>> quads;
@@ -325,8 +342,12 @@ class FieldWriter {
     const std::string vti = fmt::format("fluid_{}.vti", tag), vtp = fmt::format("markers_{}.vtp", tag);
     write_vti(folder_.fields + "/" + vti, {g.cells[0], g.cells[1], nz}, g.h, arrays);
     model_.write_markers(folder_.fields + "/" + vtp, s.X);
-    pvd_.add(s.t, vti, 0);
-    pvd_.add(s.t, vtp, 1);
+    add(s.t, tag);
+  }
+  /// A restarted run's collection: the dumps 000000, 000001, ... made before
+  /// its checkpoint, at these times.
+  void restore(const std::vector<double>& times) {
+    for (std::size_t k = 0; k < times.size(); ++k) add(times[k], fmt::format("{:06d}", k));
   }
 
  private:
@@ -349,6 +370,11 @@ class FieldWriter {
     for (int k = 0; k < X.cols(); ++k)
       if (std::abs(X(0, k) - x0) < 0.5 * g.h) outline.push_back({X(1, k) / g.h + 0.5, X(2, k) / g.h + 0.5});
     write_png(fmt::format("{}/vorticity_{}.png", folder_.fields, tag), ny, nz, plane, 0.0, hi, 4, outline);
+  }
+
+  void add(double t, const std::string& tag) {
+    pvd_.add(t, fmt::format("fluid_{}.vti", tag), 0);
+    pvd_.add(t, fmt::format("markers_{}.vtp", tag), 1);
   }
 
   RunFolder folder_;
@@ -429,6 +455,16 @@ class LbmSolver {
     j["lattice"] = D == 2 ? "D2Q9" : "D3Q19";
   }
   void summarize_failure(nlohmann::json& j) const { j["max_mach"] = max_mach_; }
+  StateArrays state() { return coupling_.state(); }
+  void restored(long steps, double ib_seconds) { coupling_.restored(steps, ib_seconds); }
+  void save(CheckpointWriter& w) const {
+    w.real("solver.max_mach", max_mach_);
+    w.real("solver.max_mass_drift", max_mass_drift_);
+  }
+  void load(const CheckpointReader& r) {
+    max_mach_ = r.real("solver.max_mach");
+    max_mass_drift_ = r.real("solver.max_mass_drift");
+  }
 
  private:
   static lbm::CollisionParams collision_params(const Config& c) {
@@ -525,6 +561,19 @@ class SpectralSolver {
     j["max_divergence"] = max_divergence_;
   }
   void summarize_failure(nlohmann::json& j) const { j["max_cfl"] = max_cfl_; }
+  StateArrays state() { return coupling_.state(); }
+  void restored(long steps, double ib_seconds) {
+    coupling_.restored(steps, ib_seconds);
+    nodes_valid_ = false;
+  }
+  void save(CheckpointWriter& w) const {
+    w.real("solver.max_cfl", max_cfl_);
+    w.real("solver.max_divergence", max_divergence_);
+  }
+  void load(const CheckpointReader& r) {
+    max_cfl_ = r.real("solver.max_cfl");
+    max_divergence_ = r.real("solver.max_divergence");
+  }
 
  private:
   static double spectral_dt(Config& c, const RunSettings& s, const Grid<D>& grid) {
@@ -665,6 +714,51 @@ nlohmann::json loops(const std::vector<double>& time, const std::vector<std::vec
   return j;
 }
 
+/// The configuration as "section.key = value" lines, for a checkpoint.
+std::string config_lines(const Config& c) {
+  std::string out;
+  for (const auto& [key, value] : c.entries()) out += key + " = " + value + "\n";
+  return out;
+}
+
+/// A restart's checkpoint, checked against the run about to continue it: the
+/// same solver, model, grid, structure and configuration (only the [output]
+/// keys may differ). Anything else is an InputError naming the difference.
+template <class Solver, class Case>
+std::unique_ptr<CheckpointReader> open_restart(const std::string& path, const Config& config, Case& model) {
+  auto r = std::make_unique<CheckpointReader>(path);
+  auto refuse = [&](const std::string& what, const std::string& accepted) {
+    throw InputError(fmt::format("{}: checkpoint {}; accepted: {}", path, what, accepted));
+  };
+  const std::string solver = r->text("solver"), name = r->text("model");
+  if (solver != Solver::name)
+    refuse(fmt::format("of the {} solver, this is {}", solver, Solver::program), fmt::format("a checkpoint of {}", Solver::program));
+  if (name != Case::name) refuse(fmt::format("of model {}, this run is {}", name, Case::name), fmt::format("a {} checkpoint", Case::name));
+  const auto& cells = model.grid().cells;
+  std::string here;
+  for (int d = 0; d < Case::D; ++d) here += fmt::format("{}{}", d ? " " : "", cells[d]);
+  if (r->text("grid.cells") != here)
+    refuse(fmt::format("on grid {}, this run's is {}", r->text("grid.cells"), here), "a checkpoint of this grid");
+  if (r->integer("structure.markers") != model.structure().size())
+    refuse(fmt::format("with {} markers, this run has {}", r->integer("structure.markers"), model.structure().size()),
+           "a checkpoint of this structure");
+  std::map<std::string, std::string> written;
+  std::istringstream lines(r->text("config"));
+  for (std::string line; std::getline(lines, line);) {
+    const auto eq = line.find(" = ");
+    if (eq != std::string::npos) written[line.substr(0, eq)] = line.substr(eq + 3);
+  }
+  for (const auto& [key, value] : config.entries()) {
+    if (key.rfind("output.", 0) == 0) continue;
+    const auto it = written.find(key);
+    const std::string then = it == written.end() ? "(absent)" : it->second;
+    if (then != value)
+      refuse(fmt::format("written with {} = {}, this run has {}", key, then, value),
+             "the checkpoint's own configuration (its run's config.resolved.ini; only [output] keys may differ)");
+  }
+  return r;
+}
+
 template <template <class> class SolverT, class Case>
 int run_case(Config& config, const RunOptions& options, Clock::time_point wall0) {
   using Solver = SolverT<Case>;
@@ -672,18 +766,54 @@ int run_case(Config& config, const RunOptions& options, Clock::time_point wall0)
   const RunSettings settings = RunSettings::from_config(config, options.out);
   Case model(config);
   Solver solver(config, settings, model);  // may still refuse input (tau), before anything is written
-  if (options.check) return 0;
   const double dt = solver.dt();
   const long steps = static_cast<long>(std::ceil(settings.t_end / dt - 1e-9));
   const double period = model.timing().period();
 
-  const RunFolder folder = RunFolder::create(settings.out, config, settings.field_interval > 0, options.force);
+  // A restart continues the checkpoint's run in the checkpoint's own folder.
+  std::unique_ptr<CheckpointReader> resume;
+  std::string folder_path = settings.out;
+  long first_step = 0;
+  if (!options.restart.empty()) {
+    namespace fs = std::filesystem;
+    resume = open_restart<Solver, Case>(options.restart, config, model);
+    folder_path = fs::path(options.restart).parent_path().string();
+    if (folder_path.empty()) folder_path = ".";
+    std::error_code ec;
+    if (!options.out.empty() && !fs::equivalent(options.out, folder_path, ec))
+      throw InputError(fmt::format("--out {}: a restart continues in the checkpoint's run folder {}; accepted: that "
+                                   "folder, or no --out",
+                                   options.out, folder_path));
+    first_step = resume->integer("step");
+    if (first_step < 0 || first_step > steps)
+      throw InputError(fmt::format("{}: checkpoint at step {}, outside this run's 0 to {} steps", options.restart,
+                                   first_step, steps));
+    // Everything is checked before the run folder is touched.
+    resume->verify();
+    std::vector<std::string> datasets;
+    for (const auto& c : Case::columns()) datasets.push_back("/" + c);
+    if (model.named_sections() > 0)
+      for (const char* m : {"/sections/flux", "/sections/pressure", "/sections/width"}) datasets.emplace_back(m);
+    check_resumable((fs::path(folder_path) / "series.h5").string(), datasets,
+                    static_cast<std::uint64_t>(resume->integer("series.rows")));
+  }
+  if (options.check) return 0;
+
+  const RunFolder folder = resume ? RunFolder::reopen(folder_path, config, settings.field_interval > 0)
+                                  : RunFolder::create(folder_path, config, settings.field_interval > 0, options.force);
   if (!options.quiet) {
     std::cerr << fmt::format("{}: {}, kernel {}\n", Solver::program, model.describe(), settings.kernel.name());
     std::cerr << "  " << solver.describe() << ", " << steps << " steps -> " << folder.path << "\n";
+    if (resume)
+      std::cerr << fmt::format("  restarted from {} at step {} (t = {:.6g} s)\n", options.restart, first_step,
+                               resume->real("time"));
   }
 
-  SeriesFile series(folder.file("series.h5"), Case::columns(), Case::units());
+  const std::unique_ptr<SeriesFile> series_file =
+      resume ? std::make_unique<SeriesFile>(folder.file("series.h5"), Case::columns(),
+                                            SeriesFile::Resume{static_cast<std::uint64_t>(resume->integer("series.rows"))})
+             : std::make_unique<SeriesFile>(folder.file("series.h5"), Case::columns(), Case::units());
+  SeriesFile& series = *series_file;
   series.attribute("dt", dt);
   model.attributes(series);
   std::unique_ptr<FieldWriter<Case>> fields;
@@ -701,9 +831,16 @@ int run_case(Config& config, const RunOptions& options, Clock::time_point wall0)
     std::vector<double> xs;
     for (int k = 0; k < named; ++k) xs.push_back(model.section_position(k));
     series.write_dataset("/sections/x", {static_cast<std::size_t>(named)}, xs, "cm");
-    named_q = std::make_unique<MatrixSeries>(series, "/sections/flux", named, Case::section_units);
-    named_p = std::make_unique<MatrixSeries>(series, "/sections/pressure", named, "dyn/cm^2");
-    named_w = std::make_unique<MatrixSeries>(series, "/sections/width", named, "cm");
+    if (resume) {
+      const SeriesFile::Resume rows{series.rows()};
+      named_q = std::make_unique<MatrixSeries>(series, "/sections/flux", named, rows);
+      named_p = std::make_unique<MatrixSeries>(series, "/sections/pressure", named, rows);
+      named_w = std::make_unique<MatrixSeries>(series, "/sections/width", named, rows);
+    } else {
+      named_q = std::make_unique<MatrixSeries>(series, "/sections/flux", named, Case::section_units);
+      named_p = std::make_unique<MatrixSeries>(series, "/sections/pressure", named, "dyn/cm^2");
+      named_w = std::make_unique<MatrixSeries>(series, "/sections/width", named, "cm");
+    }
   }
   const long whole = static_cast<long>(std::floor(settings.t_end / period + 1e-9));
   const long loop_periods = std::min<long>(settings.loop_periods, whole);
@@ -726,38 +863,124 @@ int run_case(Config& config, const RunOptions& options, Clock::time_point wall0)
     named_p->append(p);
     named_w->append(w);
   };
+  // The matrices first: series.flush() then flushes HDF5's caches for the
+  // whole file, so a file killed after it holds every row of every dataset.
   auto flush_all = [&] {
-    series.flush();
     if (named_q) {
       named_q->flush();
       named_p->flush();
       named_w->flush();
     }
+    series.flush();
   };
   double flux_integral = 0.0, flux_square_integral = 0.0;
   std::vector<double> period_integral(static_cast<std::size_t>(std::ceil(settings.t_end / period)) + 2, 0.0);
   const long sample_every = std::max(1L, std::lround(settings.sample_interval / dt));
   const long field_every = settings.field_interval > 0 ? std::max(1L, std::lround(settings.field_interval / dt)) : 0;
-  Snapshot<D> last{VectorField<D>(grid), ScalarField<D>(grid), X, 0.0};
+  const long checkpoint_every =
+      settings.checkpoint_interval > 0 ? std::max(1L, std::lround(settings.checkpoint_interval / dt)) : 0;
+  std::vector<double> field_times;  // of the numbered dumps
+  double earlier_wall = 0.0, earlier_loop = 0.0;  // of the processes before a restart
+  if (resume) {
+    // Everything the next step and the summary read, exactly as it was.
+    for (const StateArray& a : solver.state()) resume->array_into("fluid/" + a.name, a.data, a.size);
+    auto& st = model.structure();
+    resume->array_into("structure/position", st.position.data(), static_cast<std::size_t>(st.position.size()));
+    resume->array_into("structure/target", st.target.data(), static_cast<std::size_t>(st.target.size()));
+    solver.restored(first_step, resume->real("run.ib_seconds"));
+    solver.load(*resume);
+    model.load(*resume);
+    flux_integral = resume->real("run.flux_integral");
+    flux_square_integral = resume->real("run.flux_square_integral");
+    resume->array_into("run/period_integral", period_integral.data(), period_integral.size());
+    loop_time = resume->array("run/loop_time");
+    const std::vector<double> flat = resume->array("run/loop_samples");
+    const std::size_t width = 3 * static_cast<std::size_t>(all_sections);
+    if (flat.size() != loop_time.size() * width)
+      throw InputError(fmt::format("{}: checkpoint loop samples do not match {} sections", options.restart, all_sections));
+    for (std::size_t s = 0; s < loop_time.size(); ++s) {
+      std::vector<Measured> row(all_sections);
+      for (int k = 0; k < all_sections; ++k) row[k] = {flat[s * width + 3 * k], flat[s * width + 3 * k + 1], flat[s * width + 3 * k + 2]};
+      loop_samples.push_back(std::move(row));
+    }
+    field_times = resume->array("run/field_times");
+    earlier_wall = resume->real("run.wall_seconds");
+    earlier_loop = resume->real("run.loop_seconds");
+  }
+  Snapshot<D> last{VectorField<D>(grid), ScalarField<D>(grid), X, solver.time()};
   solver.snapshot(last);
-  int field_count = 0;
   auto sample = [&](const Measured& s) {
     series.append(model.row(solver.time(), s, X));
     record_named();
   };
-  sample(solver.section(model, X));
-  if (fields) fields->write(fmt::format("{:06d}", field_count++), last);
-  Progress progress(settings.t_end, steps, options.quiet);
+  auto dump_fields = [&](const Snapshot<D>& now) {
+    fields->write(fmt::format("{:06d}", field_times.size()), now);
+    field_times.push_back(now.t);
+  };
+  if (!resume) {
+    sample(solver.section(model, X));
+    if (fields) dump_fields(last);
+  } else if (fields) {
+    fields->restore(field_times);
+  }
+  Progress progress(settings.t_end, steps, options.quiet, first_step);
   const auto loop0 = Clock::now();
+  auto total_wall = [&] { return earlier_wall + seconds_since(wall0); };
+  auto total_loop = [&] { return earlier_loop + seconds_since(loop0); };
+
+  // The checkpoint: the series flushed first, so that the rows it counts are
+  // on disk; then the whole state, into checkpoint.h5.tmp, renamed when complete.
+  auto write_checkpoint = [&](long n) {
+    flush_all();
+    CheckpointWriter w(folder.file("checkpoint.h5"));
+    w.text("solver", Solver::name);
+    w.text("model", Case::name);
+    std::string cells;
+    for (int d = 0; d < D; ++d) cells += fmt::format("{}{}", d ? " " : "", grid.cells[d]);
+    w.text("grid.cells", cells);
+    w.integer("structure.markers", model.structure().size());
+    w.text("config", config_lines(config));
+    w.integer("step", n);
+    w.real("time", solver.time());
+    w.integer("series.rows", static_cast<long long>(series.rows()));
+    for (const StateArray& a : solver.state()) w.array("fluid/" + a.name, a.data, a.size);
+    const auto& st = model.structure();
+    w.array("structure/position", st.position.data(), static_cast<std::size_t>(st.position.size()));
+    w.array("structure/target", st.target.data(), static_cast<std::size_t>(st.target.size()));
+    solver.save(w);
+    model.save(w);
+    w.real("run.flux_integral", flux_integral);
+    w.real("run.flux_square_integral", flux_square_integral);
+    w.array("run/period_integral", period_integral);
+    w.array("run/loop_time", loop_time);
+    std::vector<double> flat;
+    flat.reserve(loop_samples.size() * 3 * static_cast<std::size_t>(all_sections));
+    for (const auto& row : loop_samples)
+      for (const Measured& m : row) flat.insert(flat.end(), {m.flux, m.pressure, m.extra});
+    w.array("run/loop_samples", flat);
+    w.array("run/field_times", field_times);
+    w.real("run.ib_seconds", solver.ib_seconds());
+    w.real("run.wall_seconds", total_wall());
+    w.real("run.loop_seconds", total_loop());
+    w.commit();
+  };
 
   nlohmann::json summary = {{"solver", Solver::name}, {"model", Case::name}, {"dt", dt}};
   const StopSignals stop_signals;
   try {
-    for (long n = 1; n <= steps; ++n) {
+    for (long n = first_step + 1; n <= steps; ++n) {
       if (stop_signal != 0) {
-        // SIGINT or SIGTERM: keep what was computed. The series up to the last
-        // whole step, the current state as VTK, and a summary that says so.
+        // SIGINT or SIGTERM: keep what was computed. A checkpoint of the last
+        // whole step (--restart continues from it), the series up to it, the
+        // current state as VTK, and a summary that says so.
         const int sig = stop_signal;
+        std::string checkpoint_note;
+        try {
+          write_checkpoint(n - 1);
+          checkpoint_note = fmt::format("; --restart {} continues it", folder.file("checkpoint.h5"));
+        } catch (const std::exception& e) {
+          checkpoint_note = fmt::format("; no checkpoint: {}", e.what());
+        }
         last.X = X;
         last.t = solver.time();
         solver.snapshot(last);
@@ -771,12 +994,12 @@ int run_case(Config& config, const RunOptions& options, Clock::time_point wall0)
         summary["t_stopped"] = solver.time();
         summary["net_flow"] = solver.time() > 0 ? nlohmann::json(flux_integral / solver.time()) : nlohmann::json(nullptr);
         summary["frequency"] = model.timing().frequency;
-        summary["wall_seconds"] = seconds_since(wall0);
+        summary["wall_seconds"] = total_wall();
         solver.summarize(summary);
         write_json(folder.file("summary.json"), summary);
         if (!options.quiet)
-          std::cerr << fmt::format("\n{}: stopped by {} at t = {:.6g} s; the series, the state and the summary are saved\n",
-                                   Solver::program, summary["signal"].get<std::string>(), solver.time());
+          std::cerr << fmt::format("\n{}: stopped by {} at t = {:.6g} s; the series, the state and the summary are saved{}\n",
+                                   Solver::program, summary["signal"].get<std::string>(), solver.time(), checkpoint_note);
         return 128 + sig;
       }
       solver.step();
@@ -803,9 +1026,16 @@ int run_case(Config& config, const RunOptions& options, Clock::time_point wall0)
       if (field_every > 0 && n % field_every == 0) {
         Snapshot<D> now{VectorField<D>(grid), ScalarField<D>(grid), X, solver.time()};
         solver.snapshot(now);
-        fields->write(fmt::format("{:06d}", field_count++), now);
+        dump_fields(now);
       }
-      if (n % 20000 == 0) flush_all();
+      // Without checkpoints the series is flushed every 20000 steps; with them
+      // at each checkpoint only, so that between checkpoints series.h5 is not
+      // written at all and a SIGKILL finds it as the last checkpoint left it.
+      if (checkpoint_every > 0) {
+        if (n % checkpoint_every == 0) write_checkpoint(n);
+      } else if (n % 20000 == 0) {
+        flush_all();
+      }
       progress.update(solver.time(), n);
     }
   } catch (const NumericalError& e) {
@@ -821,13 +1051,13 @@ int run_case(Config& config, const RunOptions& options, Clock::time_point wall0)
     summary["steps"] = std::lround(solver.time() / dt);
     summary["t_failed"] = solver.time();
     summary["last_finite_time"] = last.t;
-    summary["wall_seconds"] = seconds_since(wall0);
+    summary["wall_seconds"] = total_wall();
     solver.summarize_failure(summary);
     write_json(folder.file("summary.json"), summary);
     throw;
   }
   flush_all();
-  const double loop_seconds = seconds_since(loop0);
+  const double loop_seconds = total_loop();
 
   // Net flow over the run, and over the last whole periods. Those are the
   // periodic steady state where there is one (analysis/loops.hpp: the longest
@@ -869,7 +1099,7 @@ int run_case(Config& config, const RunOptions& options, Clock::time_point wall0)
   summary["net_flow_last_periods_uncertainty"] = used > 0 ? nlohmann::json(last_se) : nlohmann::json(nullptr);
   summary["periods_used"] = used;
   summary["period_mean_flux"] = period_means;
-  summary["wall_seconds"] = seconds_since(wall0);
+  summary["wall_seconds"] = total_wall();
   summary["kernel"] = settings.kernel.name();
   summary["cells"] = grid.cells;
   summary["h"] = grid.h;
@@ -885,7 +1115,7 @@ int run_case(Config& config, const RunOptions& options, Clock::time_point wall0)
   if (!options.quiet)
     std::cerr << fmt::format("  net flow {:+.5g} (last {} periods {}), {:.1f} MLUPS, IB {:.0f}% of the step, {:.1f} s\n",
                              net, used, summary["net_flow_last_periods"].dump(), cells * steps / loop_seconds / 1e6,
-                             100.0 * solver.ib_seconds() / loop_seconds, seconds_since(wall0));
+                             100.0 * solver.ib_seconds() / loop_seconds, total_wall());
   return 0;
 }
 

@@ -16,7 +16,8 @@ std::string run_folder_path(const std::string& out, const Config& config) {
 }
 
 const std::vector<std::string>& RunFolder::run_files() {
-  static const std::vector<std::string> files{"summary.json", "series.h5", "config.resolved.ini", "fields"};
+  static const std::vector<std::string> files{"summary.json", "series.h5", "config.resolved.ini", "fields", "checkpoint.h5",
+                                                  "checkpoint.h5.tmp"};
   return files;
 }
 
@@ -43,6 +44,18 @@ RunFolder RunFolder::create(const std::string& path, const Config& config, bool 
     fs::create_directories(rf.fields, ec);
     if (ec) throw InputError(fmt::format("{}: cannot create folder: {}", rf.fields, ec.message()));
   }
+  write_text(rf.file("config.resolved.ini"), config.resolved_ini());
+  return rf;
+}
+
+RunFolder RunFolder::reopen(const std::string& path, const Config& config, bool with_fields) {
+  namespace fs = std::filesystem;
+  if (!fs::is_directory(path))
+    throw InputError(fmt::format("{}: the checkpoint's run folder does not exist; accepted: a checkpoint inside its run folder", path));
+  RunFolder rf{path, path + "/fields"};
+  std::error_code ec;
+  fs::remove(fs::path(path) / "checkpoint.h5.tmp", ec);
+  if (with_fields) rf.ensure_fields();
   write_text(rf.file("config.resolved.ini"), config.resolved_ini());
   return rf;
 }

@@ -15,6 +15,10 @@ struct RunFolder {
   /// (exit 2, nothing touched) unless `force`, which removes those files first:
   /// a run never mixes its files with another run's.
   static RunFolder create(const std::string& path, const Config& config, bool with_fields, bool force);
+  /// The folder of a restarted run: it must exist and hold the run's
+  /// series.h5; config.resolved.ini is rewritten and a stale checkpoint
+  /// temporary removed. Nothing else is touched.
+  static RunFolder reopen(const std::string& path, const Config& config, bool with_fields);
   /// Makes sure fields/ exists (a failing run writes its last state there).
   void ensure_fields() const;
   /// The entries a run writes into its folder.

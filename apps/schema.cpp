@@ -47,7 +47,9 @@ const Schema& vpump_schema() {
         .add("diagnostics.loop_bins", "100", "phase bins per loop (at most the samples per period)")
         .add("diagnostics.check_interval", "10", "steps between the guards on Mach number and finiteness")
         .add("output.dir", "runs/tank2d", "the run folder (overridden by --out)")
-        .add("output.field_interval", "0", "s between VTK field dumps; 0 means none");
+        .add("output.field_interval", "0", "s between VTK field dumps; 0 means none")
+        .add("output.checkpoint_interval", "0",
+             "s between checkpoints (RUN/checkpoint.h5, replaced atomically); 0: none, but SIGINT/SIGTERM still write one");
     return s;
   }();
   return schema;

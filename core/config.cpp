@@ -257,6 +257,12 @@ void Config::resolve(const std::string& key, const std::string& text) {
   v.text = text;
 }
 
+std::vector<std::pair<std::string, std::string>> Config::entries() const {
+  std::vector<std::pair<std::string, std::string>> out;
+  for (const auto& spec : schema_->keys()) out.emplace_back(spec.key, value(spec.key).text);
+  return out;
+}
+
 std::string Config::resolved_ini() const {
   std::string out = "; every key with the value actually used (written by vpump)\n";
   for (const auto& section : schema_->sections()) {

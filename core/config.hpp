@@ -53,6 +53,8 @@ class Config {
 
   /// Records the value actually used for a derived ("auto") key.
   void resolve(const std::string& key, const std::string& value);
+  /// Every key with the value used ("section.key", value), in schema order.
+  [[nodiscard]] std::vector<std::pair<std::string, std::string>> entries() const;
   /// Every key with the value used, sections in schema order, commented.
   [[nodiscard]] std::string resolved_ini() const;
   /// Where a key's value came from: "FILE:LINE", "--set" or "default".

@@ -86,6 +86,8 @@ class Field {
   double* component(int c) { return data_.data() + c * stride_; }
   [[nodiscard]] const double* component(int c) const { return data_.data() + c * stride_; }
   void fill(double value) { std::fill(data_.begin(), data_.end(), value); }
+  /// The whole allocation, pads included (for checkpoints).
+  [[nodiscard]] std::size_t size_in_doubles() const { return data_.size(); }
 
  private:
   Grid<D> grid_{};

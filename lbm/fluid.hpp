@@ -11,6 +11,7 @@
 #include <vector>
 
 #include "core/grid.hpp"
+#include "core/state.hpp"
 #include "lbm/collision.hpp"
 #include "lbm/lattice.hpp"
 
@@ -67,6 +68,14 @@ class Fluid {
   [[nodiscard]] double total_mass() const;
   /// max |u| over the nodes (lattice units).
   [[nodiscard]] double max_speed() const;
+  /// What the next step reads: the populations, and the density and Guo
+  /// velocity of the last step (the IB interpolates that velocity first).
+  /// The force field is refilled before every step and is not state.
+  StateArrays state() {
+    return {{"populations", f_.data(), f_.size()},
+            {"density", rho_.component(0), rho_.size_in_doubles()},
+            {"velocity", u_.component(0), u_.size_in_doubles()}};
+  }
 
  private:
   template <class C>

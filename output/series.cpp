@@ -22,7 +22,7 @@ void check(herr_t status, const std::string& what) {
 }  // namespace
 
 SeriesFile::SeriesFile(const std::string& path, std::vector<std::string> columns, std::vector<std::string> units)
-    : impl_(std::make_unique<Impl>()), columns_(std::move(columns)), buffer_(columns_.size()) {
+    : impl_(std::make_unique<Impl>()), path_(path), columns_(std::move(columns)), buffer_(columns_.size()) {
   H5Eset_auto2(H5E_DEFAULT, nullptr, nullptr);  // errors are reported by return codes
   impl_->file = H5Fcreate(path.c_str(), H5F_ACC_TRUNC, H5P_DEFAULT, H5P_DEFAULT);
   if (impl_->file < 0) throw std::runtime_error("cannot create " + path);
@@ -48,6 +48,33 @@ SeriesFile::SeriesFile(const std::string& path, std::vector<std::string> columns
     }
     impl_->datasets.push_back(ds);
   }
+}
+
+SeriesFile::SeriesFile(const std::string& path, std::vector<std::string> columns, Resume resume)
+    : impl_(std::make_unique<Impl>()), path_(path), columns_(std::move(columns)), buffer_(columns_.size()) {
+  H5Eset_auto2(H5E_DEFAULT, nullptr, nullptr);
+  if (H5Fis_hdf5(path.c_str()) <= 0)
+    throw InputError(fmt::format("{}: the run's series cannot be read as HDF5 (missing, truncated or corrupt); "
+                                 "accepted: the series.h5 of the run that wrote the checkpoint",
+                                 path));
+  impl_->file = H5Fopen(path.c_str(), H5F_ACC_RDWR, H5P_DEFAULT);
+  if (impl_->file < 0) throw InputError(fmt::format("{}: cannot be opened for appending (truncated or corrupt?)", path));
+  const hsize_t rows = resume.rows;
+  for (const auto& column : columns_) {
+    const hid_t ds = H5Dopen2(impl_->file, ("/" + column).c_str(), H5P_DEFAULT);
+    if (ds < 0) throw InputError(fmt::format("{}: no dataset /{}; accepted: the series.h5 of the checkpoint's run", path, column));
+    impl_->datasets.push_back(ds);
+    const hid_t space = H5Dget_space(ds);
+    hsize_t n = 0;
+    const int rank = H5Sget_simple_extent_dims(space, &n, nullptr);
+    H5Sclose(space);
+    if (rank != 1 || n < rows)
+      throw InputError(fmt::format("{}: /{} holds {} rows, the checkpoint needs {}; accepted: the series.h5 of the "
+                                   "checkpoint's run",
+                                   path, column, rank == 1 ? n : 0, rows));
+    if (H5Dset_extent(ds, &rows) < 0) throw InputError(fmt::format("{}: /{} cannot be cut to {} rows", path, column, rows));
+  }
+  written_ = rows;
 }
 
 SeriesFile::~SeriesFile() {
@@ -87,6 +114,7 @@ void SeriesFile::flush() {
 }
 
 void SeriesFile::attribute(const std::string& name, double value) {
+  if (H5Aexists(impl_->file, name.c_str()) > 0) check(H5Adelete(impl_->file, name.c_str()), "replace attribute " + name);
   const hid_t space = H5Screate(H5S_SCALAR);
   const hid_t attr = H5Acreate2(impl_->file, name.c_str(), H5T_NATIVE_DOUBLE, space, H5P_DEFAULT, H5P_DEFAULT);
   check(H5Awrite(attr, H5T_NATIVE_DOUBLE, &value), "attribute " + name);
@@ -120,6 +148,8 @@ void SeriesFile::write_dataset(const std::string& name, const std::vector<std::s
   std::size_t n = 1;
   for (auto x : dims) n *= x;
   if (n != values.size() || d.empty() || d.size() > 2) throw std::logic_error("write_dataset: bad shape for " + name);
+  if (H5Lexists(impl_->file, name.c_str(), H5P_DEFAULT) > 0)
+    check(H5Ldelete(impl_->file, name.c_str(), H5P_DEFAULT), "replace " + name);
   const hid_t space = H5Screate_simple(static_cast<int>(d.size()), d.data(), nullptr);
   const hid_t lcpl = link_props();
   const hid_t ds = H5Dcreate2(impl_->file, name.c_str(), H5T_NATIVE_DOUBLE, space, lcpl, H5P_DEFAULT, H5P_DEFAULT);
@@ -149,6 +179,23 @@ MatrixSeries::MatrixSeries(SeriesFile& file, const std::string& name, std::size_
   dataset_ = ds;
 }
 
+MatrixSeries::MatrixSeries(SeriesFile& file, const std::string& name, std::size_t width, SeriesFile::Resume resume)
+    : width_(width) {
+  const hid_t ds = H5Dopen2(static_cast<hid_t>(file.handle()), name.c_str(), H5P_DEFAULT);
+  if (ds < 0) throw InputError(fmt::format("{}: no dataset {}; accepted: the series.h5 of the checkpoint's run", file.path(), name));
+  dataset_ = ds;
+  const hid_t space = H5Dget_space(ds);
+  hsize_t dims[2] = {0, 0};
+  const int rank = H5Sget_simple_extent_dims(space, dims, nullptr);
+  H5Sclose(space);
+  if (rank != 2 || dims[1] != width || dims[0] < resume.rows)
+    throw InputError(fmt::format("{}: {} is not [>= {} x {}]; accepted: the series.h5 of the checkpoint's run", file.path(),
+                                 name, resume.rows, width));
+  const hsize_t total[2] = {resume.rows, width};
+  if (H5Dset_extent(ds, total) < 0) throw InputError(fmt::format("{}: {} cannot be cut to {} rows", file.path(), name, resume.rows));
+  written_ = resume.rows;
+}
+
 MatrixSeries::~MatrixSeries() {
   try {
     flush();
@@ -176,6 +223,34 @@ void MatrixSeries::flush() {
   H5Sclose(fspace);
   buffer_.clear();
   written_ += n;
+}
+
+void check_resumable(const std::string& path, const std::vector<std::string>& datasets, std::uint64_t rows) {
+  H5Eset_auto2(H5E_DEFAULT, nullptr, nullptr);
+  const std::string accepted = "accepted: the series.h5 of the run that wrote the checkpoint";
+  if (H5Fis_hdf5(path.c_str()) <= 0)
+    throw InputError(fmt::format("{}: the run's series cannot be read as HDF5 (missing, truncated or corrupt); {}", path, accepted));
+  const hid_t file = H5Fopen(path.c_str(), H5F_ACC_RDONLY, H5P_DEFAULT);
+  if (file < 0) throw InputError(fmt::format("{}: the run's series cannot be opened (truncated or corrupt?); {}", path, accepted));
+  std::string problem;
+  for (const auto& name : datasets) {
+    const hid_t ds = H5Dopen2(file, name.c_str(), H5P_DEFAULT);
+    if (ds < 0) {
+      problem = fmt::format("no dataset {}", name);
+      break;
+    }
+    const hid_t space = H5Dget_space(ds);
+    hsize_t dims[2] = {0, 0};
+    const int rank = space < 0 ? -1 : H5Sget_simple_extent_dims(space, dims, nullptr);
+    if (space >= 0) H5Sclose(space);
+    H5Dclose(ds);
+    if (rank < 1 || dims[0] < rows) {
+      problem = fmt::format("{} holds {} rows, the checkpoint needs {}", name, rank < 1 ? 0 : dims[0], rows);
+      break;
+    }
+  }
+  H5Fclose(file);
+  if (!problem.empty()) throw InputError(fmt::format("{}: {}; {}", path, problem, accepted));
 }
 
 std::vector<double> read_series(const std::string& path, const std::string& dataset) {

@@ -24,9 +24,11 @@
 #include <array>
 #include <complex>
 #include <memory>
+#include <string>
 #include <vector>
 
 #include "core/grid.hpp"
+#include "core/state.hpp"
 
 namespace vpump::spectral {
 
@@ -64,6 +66,20 @@ class Fluid {
   [[nodiscard]] double max_speed() const;
   [[nodiscard]] const Grid<D>& grid() const { return grid_; }
   [[nodiscard]] double dt() const { return dt_; }
+  /// What the next step reads: u^n, its transform (the Crank-Nicolson stage
+  /// uses the exact modes of the last solve, not a new FFT of u^n, which
+  /// differs by rounding), and the potential of the last projection with its
+  /// scale (the pressure at the sections comes from them). Call
+  /// state_restored() after writing into these arrays.
+  StateArrays state() {
+    StateArrays s{{"velocity", u_.component(0), u_.size_in_doubles()}};
+    for (int a = 0; a < D; ++a)
+      s.push_back({"velocity_modes_" + std::to_string(a), reinterpret_cast<double*>(u_hat_[a].data()), 2 * u_hat_[a].size()});
+    s.push_back({"potential", reinterpret_cast<double*>(phi_hat_.data()), 2 * phi_hat_.size()});
+    s.push_back({"potential_scale", &phi_scale_, 1});
+    return s;
+  }
+  void state_restored() { pressure_valid_ = false; }
 
  private:
   struct Plans;

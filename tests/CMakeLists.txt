@@ -15,7 +15,7 @@ vpump_test(test_geometry geometry/test_tank2d.cpp geometry/test_loop3d.cpp)
 vpump_test(test_ib ib/test_kernels.cpp ib/test_interaction.cpp ib/test_forces.cpp ib/test_disk.cpp)
 vpump_test(test_lbm lbm/test_lattice.cpp lbm/test_units.cpp lbm/test_validation.cpp lbm/test_validation3d.cpp
            lbm/test_membrane.cpp lbm/test_fast_kernel.cpp)
-vpump_test(test_output output/test_output.cpp output/test_vortex.cpp)
+vpump_test(test_output output/test_output.cpp output/test_vortex.cpp output/test_checkpoint.cpp)
 vpump_test(test_analysis analysis/test_loops.cpp)
 target_link_libraries(test_analysis PRIVATE vpump::analysis)
 vpump_test(test_spectral spectral/test_spectral.cpp)
@@ -41,6 +41,11 @@ add_test(NAME vpump_lbm.stops_cleanly_on_a_signal
          COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/apps/test_signal.py $<TARGET_FILE:vpump_lbm>
                  $<TARGET_FILE:vpump_spectral> ${PROJECT_SOURCE_DIR}/apps/tank2d.ini ${CMAKE_CURRENT_BINARY_DIR}/scratch_signal)
 set_tests_properties(vpump_lbm.stops_cleanly_on_a_signal PROPERTIES ENVIRONMENT OMP_NUM_THREADS=1 TIMEOUT 300)
+add_test(NAME vpump_lbm.restart_is_bitwise_exact
+         COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/apps/test_restart.py $<TARGET_FILE:vpump_lbm>
+                 $<TARGET_FILE:vpump_spectral> ${PROJECT_SOURCE_DIR}/apps/tank2d.ini ${PROJECT_SOURCE_DIR}/apps/loop3d.ini
+                 ${CMAKE_CURRENT_BINARY_DIR}/scratch_restart)
+set_tests_properties(vpump_lbm.restart_is_bitwise_exact PROPERTIES ENVIRONMENT OMP_NUM_THREADS=1 TIMEOUT 600)
 
 # The fuzz target of the INI and --set parsing (libFuzzer needs clang, which
 # scripts/install-deps installs). Built with clang beside the GCC build: it

@@ -13,7 +13,8 @@ same (restart_compare.py), and no temporary checkpoint is left behind.
 Then the refusals, each exit 2 with the file named and nothing changed: a
 checkpoint of another solver, another grid, another model, another
 configuration; a truncated, a corrupt, a foreign and a missing checkpoint; a
-truncated series.h5 beside a good checkpoint; --out naming another folder.
+truncated series.h5 beside a good checkpoint (also given to vpump_plot and
+vpump_compare --runs); --out naming another folder.
 """
 import os
 import random
@@ -138,5 +139,10 @@ with open(os.path.join(d, "series.h5"), "r+b") as f:
     f.truncate(os.path.getsize(os.path.join(d, "series.h5")) // 3)
 refused([lbm, tank, *TANK, "--restart", os.path.join(d, "checkpoint.h5")], "series.h5", "truncated series")
 assert open(os.path.join(d, "summary.json")).read() == before, "a refused restart changed the run folder"
+# The Python tools refuse the same truncated series.h5 (exit 2), they do not crash.
+tools = os.path.dirname(os.path.abspath(lbm))
+refused(["/usr/bin/python3", os.path.join(tools, "vpump_plot"), d], "series.h5", "vpump_plot, truncated series")
+refused(["/usr/bin/python3", os.path.join(tools, "vpump_compare"), "--runs", d, os.path.join(scratch, "spectral_tank2d_ref"),
+         "--out", fresh("compare_bad")], "series.h5", "vpump_compare --runs, truncated series")
 refused([lbm, tank, *TANK, "--out", os.path.join(scratch, "elsewhere"), "--restart", good], "--out", "another --out")
 print("restart: ok")

@@ -184,6 +184,7 @@ Loop3D build_loop3d(const Loop3DParams& p) {
         s.add_bend(id(a, c - 1), id(a, c), id(a, c + 1), p.bend);
         s.add_bend(id(a - 1, c), id(a, c), id(a + 1, c), p.bend);
       }
+  s.shrink_bends();
 
   const double ys = y0 + p.pump_start * L, ye = y0 + p.pump_end * L;
   m.pump = LoopPump(s, 0, (n_tube + 1) * nc, p.soft_z(), cx, R, ys, ye, p.amplitude, p.timing);

@@ -1,5 +1,6 @@
 #include "geometry/structure.hpp"
 
+#include <algorithm>
 #include <stdexcept>
 
 namespace vpump {
@@ -38,8 +39,17 @@ template <int D>
 void Structure<D>::add_bend(int i, int j, int k, double c_b) {
   const double ds = 0.5 * ((position.col(j) - position.col(i)).norm() + (position.col(k) - position.col(j)).norm());
   bends.push_back({i, j, k, c_b / (ds * ds * ds)});
+  // Geometric growth: resizing by one column per bend copies the whole matrix
+  // every time (quadratic; minutes for loop3d's 90k bends where realloc cannot
+  // grow in place, e.g. under the address sanitizer). shrink_bends() trims it.
+  const auto n = static_cast<Eigen::Index>(bends.size());
+  if (bend_rest.cols() < n) bend_rest.conservativeResize(D, std::max<Eigen::Index>(2 * bend_rest.cols(), 64));
+  bend_rest.col(n - 1) = position.col(i) - 2.0 * position.col(j) + position.col(k);
+}
+
+template <int D>
+void Structure<D>::shrink_bends() {
   bend_rest.conservativeResize(D, static_cast<Eigen::Index>(bends.size()));
-  bend_rest.col(bend_rest.cols() - 1) = position.col(i) - 2.0 * position.col(j) + position.col(k);
 }
 
 template struct Structure<2>;

@@ -64,6 +64,8 @@ struct Structure {
   /// Adds a bend over consecutive points i, j, k of one fiber, with
   /// stiffness c_b / ds^3 where ds is the mean of the two rest spacings.
   void add_bend(int i, int j, int k, double c_b);
+  /// After the last add_bend: bend_rest keeps exactly one column per bend.
+  void shrink_bends();
 };
 
 extern template struct Structure<2>;

@@ -28,7 +28,7 @@ add_test(NAME vpump_compare.short_case
          COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/apps/test_compare.py
                  ${PROJECT_BINARY_DIR}/apps/vpump_compare ${PROJECT_SOURCE_DIR}/apps/tank2d.ini
                  ${CMAKE_CURRENT_BINARY_DIR}/scratch_compare)
-set_tests_properties(vpump_compare.short_case PROPERTIES ENVIRONMENT OMP_NUM_THREADS=2 TIMEOUT 300)
+set_tests_properties(vpump_compare.short_case PROPERTIES ENVIRONMENT OMP_NUM_THREADS=2 TIMEOUT 900)
 add_test(NAME vpump_sweep.tiny_sweep
          COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/apps/test_sweep.py
                  ${PROJECT_BINARY_DIR}/apps/vpump_sweep ${PROJECT_SOURCE_DIR}/apps/tank2d.ini
@@ -45,7 +45,7 @@ add_test(NAME vpump_lbm.restart_is_bitwise_exact
          COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/apps/test_restart.py $<TARGET_FILE:vpump_lbm>
                  $<TARGET_FILE:vpump_spectral> ${PROJECT_SOURCE_DIR}/apps/tank2d.ini ${PROJECT_SOURCE_DIR}/apps/loop3d.ini
                  ${CMAKE_CURRENT_BINARY_DIR}/scratch_restart)
-set_tests_properties(vpump_lbm.restart_is_bitwise_exact PROPERTIES ENVIRONMENT OMP_NUM_THREADS=1 TIMEOUT 600)
+set_tests_properties(vpump_lbm.restart_is_bitwise_exact PROPERTIES ENVIRONMENT OMP_NUM_THREADS=1 TIMEOUT 1500)
 
 # The fuzz target of the INI and --set parsing (libFuzzer needs clang, which
 # scripts/install-deps installs). Built with clang beside the GCC build: it

@@ -21,8 +21,8 @@ int run_main(const std::string& program, const std::string& description, int arg
   app.add_flag("--quiet", opt.quiet, "no progress line");
   app.add_flag("--check", opt.check, "validate the configuration and exit (0 or 2) without running or writing anything");
   auto* force = app.add_flag("--force", opt.force,
-               "reuse a run folder that holds an earlier run: its summary.json, series.h5, config.resolved.ini and "
-               "fields/ are removed first");
+               "reuse a run folder that holds an earlier run: its summary.json, series.h5, config.resolved.ini, "
+               "fields/ and checkpoint are removed first");
   app.add_option("--restart", opt.restart,
                  "continue the run of this checkpoint.h5 in its run folder, with the configuration it was written with")
       ->excludes(force);

@@ -714,6 +714,14 @@ nlohmann::json loops(const std::vector<double>& time, const std::vector<std::vec
   return j;
 }
 
+/// The cell counts as "nx ny [nz]", as a checkpoint records the grid.
+template <int D>
+std::string cells_text(const Grid<D>& grid) {
+  std::string out;
+  for (int d = 0; d < D; ++d) out += fmt::format("{}{}", d ? " " : "", grid.cells[d]);
+  return out;
+}
+
 /// The configuration as "section.key = value" lines, for a checkpoint.
 std::string config_lines(const Config& c) {
   std::string out;
@@ -734,9 +742,7 @@ std::unique_ptr<CheckpointReader> open_restart(const std::string& path, const Co
   if (solver != Solver::name)
     refuse(fmt::format("of the {} solver, this is {}", solver, Solver::program), fmt::format("a checkpoint of {}", Solver::program));
   if (name != Case::name) refuse(fmt::format("of model {}, this run is {}", name, Case::name), fmt::format("a {} checkpoint", Case::name));
-  const auto& cells = model.grid().cells;
-  std::string here;
-  for (int d = 0; d < Case::D; ++d) here += fmt::format("{}{}", d ? " " : "", cells[d]);
+  const std::string here = cells_text(model.grid());
   if (r->text("grid.cells") != here)
     refuse(fmt::format("on grid {}, this run's is {}", r->text("grid.cells"), here), "a checkpoint of this grid");
   if (r->integer("structure.markers") != model.structure().size())
@@ -935,9 +941,7 @@ int run_case(Config& config, const RunOptions& options, Clock::time_point wall0)
     CheckpointWriter w(folder.file("checkpoint.h5"));
     w.text("solver", Solver::name);
     w.text("model", Case::name);
-    std::string cells;
-    for (int d = 0; d < D; ++d) cells += fmt::format("{}{}", d ? " " : "", grid.cells[d]);
-    w.text("grid.cells", cells);
+    w.text("grid.cells", cells_text(grid));
     w.integer("structure.markers", model.structure().size());
     w.text("config", config_lines(config));
     w.integer("step", n);

@@ -52,27 +52,17 @@ SeriesFile::SeriesFile(const std::string& path, std::vector<std::string> columns
 
 SeriesFile::SeriesFile(const std::string& path, std::vector<std::string> columns, Resume resume)
     : impl_(std::make_unique<Impl>()), path_(path), columns_(std::move(columns)), buffer_(columns_.size()) {
-  H5Eset_auto2(H5E_DEFAULT, nullptr, nullptr);
-  if (H5Fis_hdf5(path.c_str()) <= 0)
-    throw InputError(fmt::format("{}: the run's series cannot be read as HDF5 (missing, truncated or corrupt); "
-                                 "accepted: the series.h5 of the run that wrote the checkpoint",
-                                 path));
+  std::vector<std::string> datasets;
+  for (const auto& column : columns_) datasets.push_back("/" + column);
+  check_resumable(path, datasets, resume.rows);  // read-only: nothing is cut unless every column can be
   impl_->file = H5Fopen(path.c_str(), H5F_ACC_RDWR, H5P_DEFAULT);
   if (impl_->file < 0) throw InputError(fmt::format("{}: cannot be opened for appending (truncated or corrupt?)", path));
   const hsize_t rows = resume.rows;
-  for (const auto& column : columns_) {
-    const hid_t ds = H5Dopen2(impl_->file, ("/" + column).c_str(), H5P_DEFAULT);
-    if (ds < 0) throw InputError(fmt::format("{}: no dataset /{}; accepted: the series.h5 of the checkpoint's run", path, column));
+  for (const auto& name : datasets) {
+    const hid_t ds = H5Dopen2(impl_->file, name.c_str(), H5P_DEFAULT);
+    if (ds < 0) throw InputError(fmt::format("{}: dataset {} cannot be opened for appending", path, name));
     impl_->datasets.push_back(ds);
-    const hid_t space = H5Dget_space(ds);
-    hsize_t n = 0;
-    const int rank = H5Sget_simple_extent_dims(space, &n, nullptr);
-    H5Sclose(space);
-    if (rank != 1 || n < rows)
-      throw InputError(fmt::format("{}: /{} holds {} rows, the checkpoint needs {}; accepted: the series.h5 of the "
-                                   "checkpoint's run",
-                                   path, column, rank == 1 ? n : 0, rows));
-    if (H5Dset_extent(ds, &rows) < 0) throw InputError(fmt::format("{}: /{} cannot be cut to {} rows", path, column, rows));
+    if (H5Dset_extent(ds, &rows) < 0) throw InputError(fmt::format("{}: {} cannot be cut to {} rows", path, name, rows));
   }
   written_ = rows;
 }

@@ -34,6 +34,10 @@ add_test(NAME vpump_sweep.tiny_sweep
                  ${PROJECT_BINARY_DIR}/apps/vpump_sweep ${PROJECT_SOURCE_DIR}/apps/tank2d.ini
                  ${CMAKE_CURRENT_BINARY_DIR}/scratch_sweep)
 set_tests_properties(vpump_sweep.tiny_sweep PROPERTIES TIMEOUT 300)
+add_test(NAME claim_count.known_cases
+         COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/apps/test_claim.py
+                 ${PROJECT_SOURCE_DIR}/scripts/claim-count ${CMAKE_CURRENT_BINARY_DIR}/scratch_claim)
+set_tests_properties(claim_count.known_cases PROPERTIES TIMEOUT 60)
 add_test(NAME vpump_bench.quick_json
          COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/apps/test_bench.py $<TARGET_FILE:vpump_bench>)
 set_tests_properties(vpump_bench.quick_json PROPERTIES ENVIRONMENT OMP_NUM_THREADS=2 TIMEOUT 600)

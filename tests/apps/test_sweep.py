@@ -61,4 +61,9 @@ for name in ("flowmeter.png", "loops.png"):
 p5 = subprocess.run([plot, scratch], stdout=subprocess.PIPE, text=True)
 assert p5.returncode == 0 and os.path.getsize(os.path.join(scratch, "net_flow_vs_frequency.png")) > 10000
 assert subprocess.run([plot, scratch + "_nothing_here"], stderr=subprocess.DEVNULL).returncode == 2
+# --with: a second sweep on the same axes (here the sweep itself); a --with that is no sweep is refused.
+p6 = subprocess.run([plot, scratch, "--with", scratch, "--out", scratch + "_with"], stdout=subprocess.PIPE, text=True)
+assert p6.returncode == 0 and os.path.getsize(os.path.join(scratch + "_with", "net_flow_vs_frequency.png")) > 10000
+p7 = subprocess.run([plot, scratch, "--with", case], stderr=subprocess.PIPE, text=True)
+assert p7.returncode == 2 and "--with" in p7.stderr, p7
 print("vpump_plot: ok")

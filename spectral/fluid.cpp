@@ -71,6 +71,7 @@ Fluid<D>::Fluid(const Grid<D>& grid, double rho, double nu, double dt)
   for (int d = 0; d < D; ++d) {
     u_hat_[d].assign(modes_, 0.0);
     work_hat_[d].assign(modes_, 0.0);
+    rhat_[d].assign(modes_, 0.0);
     shift_[d].resize(modes_);
   }
   phi_hat_.assign(modes_, 0.0);
@@ -123,20 +124,24 @@ void Fluid<D>::forward(const VectorField<D>& in, std::vector<cplx>* out) {
 }
 
 template <int D>
-void Fluid<D>::inverse(std::vector<cplx>* in, VectorField<D>& out) {
-  // c2r overwrites its input, so it works on the scratch spectra.
+void Fluid<D>::inverse(std::vector<cplx>* in, VectorField<D>& out, bool keep_input) {
+  // c2r overwrites its input, so unless the caller gives it up it works on the scratch spectra.
   const double norm = 1.0 / static_cast<double>(grid_.size());
 #pragma omp parallel for schedule(static)
   for (int d = 0; d < D; ++d) {
-    work_hat_[d] = in[d];
-    fftw_execute_dft_c2r(plans_->inverse, reinterpret_cast<fftw_complex*>(work_hat_[d].data()), out.component(d));
+    std::vector<cplx>* spectrum = &in[d];
+    if (keep_input) {
+      work_hat_[d] = in[d];
+      spectrum = &work_hat_[d];
+    }
+    fftw_execute_dft_c2r(plans_->inverse, reinterpret_cast<fftw_complex*>(spectrum->data()), out.component(d));
     double* o = out.component(d);
     for (std::size_t i = 0; i < grid_.size(); ++i) o[i] *= norm;
   }
 }
 
 template <int D>
-void Fluid<D>::advection(const VectorField<D>& u, VectorField<D>& out) const {
+void Fluid<D>::advection_reference(const VectorField<D>& u, VectorField<D>& out) const {
   // N_a = 1/2 sum_b [ ub (d_b u_a) + d_b (ub u_a) ], with ub = u_b averaged to
   // the a-faces (the mean of the four u_b around a face) and d_b the central
   // difference over 2h.
@@ -182,6 +187,101 @@ void Fluid<D>::advection(const VectorField<D>& u, VectorField<D>& out) const {
 }
 
 template <int D>
+void Fluid<D>::advection(const VectorField<D>& u, VectorField<D>& out) const {
+  // advection_reference's arithmetic, term by term and in the same order, with
+  // the neighbours found per row instead of per access: the row bases of the
+  // shifted rows once per row, the x wrap only at a row's two end nodes, and
+  // the interior of a row a unit-stride loop the compiler vectorises.
+  const Lattice<D> L(grid_);
+  const double inv2h = 0.5 / grid_.h;
+  const std::size_t n = grid_.size();
+  const int nx = L.n[0], rows = L.n[1] * L.n[2];
+  // Index of the node i + sx of the row (j + sy, k + sz), wrapped.
+  struct Shift {
+    std::size_t row;
+    int sx;
+  };
+  auto shift = [&](int j, int k, const std::array<int, 3>& s) {
+    return Shift{L.index(0, Lattice<D>::wrap(j + s[1], L.n[1]), Lattice<D>::wrap(k + s[2], L.n[2])), s[0]};
+  };
+  auto unit = [](int d, int sign) {
+    std::array<int, 3> e{0, 0, 0};
+    e[d] = sign;
+    return e;
+  };
+  auto at = [nx](const Shift& s, int i) { return s.row + static_cast<std::size_t>(Lattice<D>::wrap(i + s.sx, nx)); };
+  for (int a = 0; a < D; ++a) {
+    const double* ua = u.component(a);
+    std::array<const double*, D> ub{};
+    for (int b = 0; b < D; ++b) {
+      if (b == a) {
+        ub[b] = ua;
+        continue;
+      }
+      std::vector<double>& avg = averaged_[b];
+      avg.resize(n);
+      const double* src = u.component(b);
+      std::array<int, 3> both = unit(a, -1);
+      both[b] += 1;
+#pragma omp parallel for schedule(static)
+      for (int row = 0; row < rows; ++row) {
+        const int j = row % L.n[1], k = row / L.n[1];
+        const Shift s0 = shift(j, k, {0, 0, 0}), s1 = shift(j, k, unit(a, -1)), s2 = shift(j, k, unit(b, +1)),
+                    s3 = shift(j, k, both);
+        double* out_row = avg.data() + s0.row;
+        auto edge = [&](int i) {
+          out_row[i] = 0.25 * (src[at(s0, i)] + src[at(s1, i)] + src[at(s2, i)] + src[at(s3, i)]);
+        };
+        edge(0);
+        const double *p0 = src + s0.row + s0.sx, *p1 = src + s1.row + s1.sx, *p2 = src + s2.row + s2.sx,
+                     *p3 = src + s3.row + s3.sx;
+#pragma omp simd
+        for (int i = 1; i < nx - 1; ++i) out_row[i] = 0.25 * (p0[i] + p1[i] + p2[i] + p3[i]);
+        if (nx > 1) edge(nx - 1);
+      }
+      ub[b] = avg.data();
+    }
+    double* na = out.component(a);
+#pragma omp parallel for schedule(static)
+    for (int row = 0; row < rows; ++row) {
+      const int j = row % L.n[1], k = row / L.n[1];
+      const Shift c0 = shift(j, k, {0, 0, 0});
+      std::array<Shift, D> sp, sm;
+      for (int b = 0; b < D; ++b) {
+        sp[b] = shift(j, k, unit(b, +1));
+        sm[b] = shift(j, k, unit(b, -1));
+      }
+      auto edge = [&](int i) {
+        const std::size_t c = c0.row + i;
+        double sum = 0.0;
+        for (int b = 0; b < D; ++b) {
+          const std::size_t pp = at(sp[b], i), pm = at(sm[b], i);
+          sum += ub[b][c] * (ua[pp] - ua[pm]) + (ub[b][pp] * ua[pp] - ub[b][pm] * ua[pm]);
+        }
+        na[c] = 0.5 * inv2h * sum;
+      };
+      edge(0);
+      std::array<std::ptrdiff_t, D> op, om;
+      for (int b = 0; b < D; ++b) {
+        op[b] = static_cast<std::ptrdiff_t>(sp[b].row) + sp[b].sx;
+        om[b] = static_cast<std::ptrdiff_t>(sm[b].row) + sm[b].sx;
+      }
+      const std::ptrdiff_t c_row = static_cast<std::ptrdiff_t>(c0.row);
+#pragma omp simd
+      for (int i = 1; i < nx - 1; ++i) {
+        double sum = 0.0;
+        for (int b = 0; b < D; ++b) {
+          const std::ptrdiff_t c = c_row + i, pp = op[b] + i, pm = om[b] + i;
+          sum += ub[b][c] * (ua[pp] - ua[pm]) + (ub[b][pp] * ua[pp] - ub[b][pm] * ua[pm]);
+        }
+        na[c_row + i] = 0.5 * inv2h * sum;
+      }
+      if (nx > 1) edge(nx - 1);
+    }
+  }
+}
+
+template <int D>
 void Fluid<D>::advance(const VectorField<D>& advecting, const VectorField<D>& force, double dt_stage,
                        bool crank_nicolson, VectorField<D>& out) {
   // rhs = u^n + dt_stage (f/rho - N(advecting)), in physical space.
@@ -195,8 +295,8 @@ void Fluid<D>::advance(const VectorField<D>& advecting, const VectorField<D>& fo
 #pragma omp parallel for schedule(static)
     for (std::size_t i = 0; i < n; ++i) r[i] = u[i] + dt_stage * (f[i] / rho_ - N[i]);
   }
-  std::array<std::vector<cplx>, D> rhat;
-  for (int a = 0; a < D; ++a) rhat[a].resize(modes_);
+  // rhat_ is scratch made once (the constructor): a step allocates nothing.
+  std::array<std::vector<cplx>, D>& rhat = rhat_;
   forward(rhs_, rhat.data());
   // Solve (I - alpha nu L) u + G phi = rhs with D u = 0. D commutes with L, so
   // phi = (D rhs) / (D G), and u = (rhs - G phi) / (1 - alpha nu lam): the exact
@@ -226,9 +326,10 @@ void Fluid<D>::advance(const VectorField<D>& advecting, const VectorField<D>& fo
     pressure_valid_ = false;
     phi_scale_ = rho_ / dt_stage;
   }
-  inverse(rhat.data(), out);
   if (crank_nicolson)
     for (int a = 0; a < D; ++a) u_hat_[a] = rhat[a];
+  // rhat is not needed after this, so c2r may overwrite it (no scratch copy).
+  inverse(rhat.data(), out, /*keep_input=*/false);
 }
 
 template <int D>

@@ -81,15 +81,20 @@ class Fluid {
   }
   void state_restored() { pressure_valid_ = false; }
 
+  /// out = the skew-symmetric advection term N(u). The fast version (used by
+  /// the steps) finds the neighbours per row; the reference finds them per
+  /// access and stays as its test oracle. Same terms in the same order.
+  void advection(const VectorField<D>& u, VectorField<D>& out) const;
+  void advection_reference(const VectorField<D>& u, VectorField<D>& out) const;
+
  private:
   struct Plans;
   /// out = the projected solution of (I - alpha nu L) out = u^n + dt_stage (f/rho - N(advecting)) [+ alpha nu L u^n],
   /// alpha = dt_stage (backward Euler) or dt_stage/2 (Crank-Nicolson).
   void advance(const VectorField<D>& advecting, const VectorField<D>& force, double dt_stage, bool crank_nicolson,
                VectorField<D>& out);
-  void advection(const VectorField<D>& u, VectorField<D>& out) const;
   void forward(const VectorField<D>& in, std::vector<std::complex<double>>* out);
-  void inverse(std::vector<std::complex<double>>* in, VectorField<D>& out);
+  void inverse(std::vector<std::complex<double>>* in, VectorField<D>& out, bool keep_input = true);
 
   Grid<D> grid_;
   double rho_, nu_, dt_;
@@ -98,7 +103,7 @@ class Fluid {
   ScalarField<D> pressure_;
   bool pressure_valid_ = false;
   double phi_scale_ = 0.0;
-  std::array<std::vector<std::complex<double>>, D> u_hat_, work_hat_;
+  std::array<std::vector<std::complex<double>>, D> u_hat_, work_hat_, rhat_;
   std::vector<std::complex<double>> phi_hat_;
   std::array<std::vector<std::complex<double>>, D> shift_;  // e^{i theta_a k_a} per mode, per direction
   std::vector<double> lap_;                                  // Laplacian symbol per mode

@@ -217,3 +217,43 @@ TEST(SpectralFluid3D, VelocityIsDivergenceFreeAfterEveryStep) {
     ASSERT_LT(fluid.max_divergence(), 1e-12 * scale) << "step " << n;
   }
 }
+
+namespace {
+/// Fast advection against the per-access reference on a random field; returns the largest difference
+/// relative to the largest |N|.
+template <int D>
+double advection_mismatch(const std::array<int, D>& cells, unsigned seed) {
+  Grid<D> g;
+  for (int d = 0; d < D; ++d) g.cells[d] = cells[d];
+  g.h = 0.1;
+  spectral::Fluid<D> fluid(g, 1.0, 0.01, 1e-3);
+  VectorField<D> u(g), fast(g), ref(g);
+  std::mt19937 rng(seed);
+  std::uniform_real_distribution<double> uni(-1.0, 1.0);
+  for (int a = 0; a < D; ++a)
+    for (std::size_t i = 0; i < g.size(); ++i) u.component(a)[i] = uni(rng);
+  fluid.advection(u, fast);
+  fluid.advection_reference(u, ref);
+  double diff = 0.0, scale = 0.0;
+  for (int a = 0; a < D; ++a)
+    for (std::size_t i = 0; i < g.size(); ++i) {
+      diff = std::max(diff, std::abs(fast.component(a)[i] - ref.component(a)[i]));
+      scale = std::max(scale, std::abs(ref.component(a)[i]));
+    }
+  EXPECT_GT(scale, 1.0);  // the field is not trivial
+  return diff / scale;
+}
+}  // namespace
+
+TEST(SpectralFluid, FastAdvectionMatchesTheReference) {
+  // Same terms in the same order; FMA contraction may differ between the two
+  // loops, so the bound is a few ulps, not zero. Odd shapes catch the wraps:
+  // rows of 2 (no interior), and a row length that is no multiple of a vector.
+  for (const auto& cells : {std::array<int, 2>{16, 8}, std::array<int, 2>{2, 6}, std::array<int, 2>{22, 4}})
+    EXPECT_LT(advection_mismatch<2>(cells, 7), 1e-14) << cells[0] << "x" << cells[1];
+}
+
+TEST(SpectralFluid3D, FastAdvectionMatchesTheReference) {
+  for (const auto& cells : {std::array<int, 3>{8, 6, 4}, std::array<int, 3>{2, 4, 6}, std::array<int, 3>{14, 4, 2}})
+    EXPECT_LT(advection_mismatch<3>(cells, 11), 1e-14) << cells[0] << "x" << cells[1] << "x" << cells[2];
+}

@@ -304,12 +304,18 @@ int main(int argc, char** argv) {
       j[std::string(p) + "_ns_per_marker"] = get("ib/" + model + "/" + p + T, "ns_per_marker");
       total += j[std::string(p) + "_ns_per_marker"].get<double>();
     }
+    double total1 = 0.0;
+    for (const char* p : part) total1 += get("ib/" + model + "/" + p + T1, "ns_per_marker");
     j["markers"] = get("ib/" + model + "/spread" + T, "markers");
     j["ns_per_marker"] = total;
+    j["ns_per_marker_1thread"] = total1;
     nlohmann::json& s = out["spectral"][model];
     s["step_ms"] = 1e3 * get("spectral/" + model + "/step" + T, "");
     s["ffts_ms"] = 1e3 * get("spectral/" + model + "/ffts" + T, "");
     s["step_over_ffts"] = s["step_ms"].get<double>() / s["ffts_ms"].get<double>();
+    s["step_ms_1thread"] = 1e3 * get("spectral/" + model + "/step" + T1, "");
+    s["ffts_ms_1thread"] = 1e3 * get("spectral/" + model + "/ffts" + T1, "");
+    s["step_over_ffts_1thread"] = s["step_ms_1thread"].get<double>() / s["ffts_ms_1thread"].get<double>();
   }
   // The headline: spreading plus interpolation plus stencils per marker, tank2d.
   out["ib"]["ns_per_marker"] = out["ib"]["tank2d"]["ns_per_marker"];
@@ -334,12 +340,16 @@ int main(int argc, char** argv) {
   }
   for (const std::string model : {"tank2d", "loop3d"}) {
     const auto& j = out["ib"][model];
-    fmt::print("  IB {:<7} {:6.0f} markers: stencils {:6.1f}, spread {:6.1f}, interpolate {:6.1f} ns/marker\n", model,
-               j["markers"].get<double>(), j["stencils_ns_per_marker"].get<double>(),
-               j["spread_ns_per_marker"].get<double>(), j["interpolate_ns_per_marker"].get<double>());
+    fmt::print("  IB {:<7} {:6.0f} markers: stencils {:6.1f}, spread {:6.1f}, interpolate {:6.1f} ns/marker "
+               "(all three {:.1f}; 1 thread {:.1f})\n",
+               model, j["markers"].get<double>(), j["stencils_ns_per_marker"].get<double>(),
+               j["spread_ns_per_marker"].get<double>(), j["interpolate_ns_per_marker"].get<double>(),
+               j["ns_per_marker"].get<double>(), j["ns_per_marker_1thread"].get<double>());
     const auto& s = out["spectral"][model];
-    fmt::print("  spectral {:<7} step {:7.2f} ms, its FFTs {:7.2f} ms: {:.2f}x\n", model, s["step_ms"].get<double>(),
-               s["ffts_ms"].get<double>(), s["step_over_ffts"].get<double>());
+    fmt::print("  spectral {:<7} step {:7.2f} ms, its FFTs {:7.2f} ms: {:.2f}x (1 thread {:.2f} ms, {:.2f} ms: {:.2f}x)\n",
+               model, s["step_ms"].get<double>(), s["ffts_ms"].get<double>(), s["step_over_ffts"].get<double>(),
+               s["step_ms_1thread"].get<double>(), s["ffts_ms_1thread"].get<double>(),
+               s["step_over_ffts_1thread"].get<double>());
   }
   return 0;
 }

@@ -28,8 +28,12 @@ for lat, q in (("d2q9", 9), ("d3q19", 19)):
     for key in ("mlups", "mlups_1thread", "plain_mlups", "model_mlups", "model_mlups_1thread"):
         assert math.isfinite(b[key]) and b[key] > 0, (lat, key, b)
 for model in ("tank2d", "loop3d"):
-    for key in ("step_ms", "ffts_ms", "step_over_ffts"):
+    for key in ("step_ms", "ffts_ms", "step_over_ffts", "step_ms_1thread", "ffts_ms_1thread", "step_over_ffts_1thread"):
         v = j["spectral"][model][key]
         assert math.isfinite(v) and v > 0, (model, key, v)
     assert j["ib"][model]["markers"] == {"tank2d": 6070, "loop3d": 45192}[model]
+    ib = j["ib"][model]
+    assert math.isfinite(ib["ns_per_marker_1thread"]) and ib["ns_per_marker_1thread"] > 0, ib
+    assert abs(ib["ns_per_marker"] - sum(ib[p + "_ns_per_marker"] for p in ("stencils", "spread", "interpolate"))) \
+        < 1e-9 * ib["ns_per_marker"], ib
 print("vpump_bench --quick --json: all keys present and consistent")

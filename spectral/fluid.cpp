@@ -233,10 +233,11 @@ void Fluid<D>::advection(const VectorField<D>& u, VectorField<D>& out) const {
           out_row[i] = 0.25 * (src[at(s0, i)] + src[at(s1, i)] + src[at(s2, i)] + src[at(s3, i)]);
         };
         edge(0);
-        const double *p0 = src + s0.row + s0.sx, *p1 = src + s1.row + s1.sx, *p2 = src + s2.row + s2.sx,
-                     *p3 = src + s3.row + s3.sx;
+        // Offsets, not pointers: src + row - 1 may lie before the array.
+        auto offset = [](const Shift& sh) { return static_cast<std::ptrdiff_t>(sh.row) + sh.sx; };
+        const std::ptrdiff_t o0 = offset(s0), o1 = offset(s1), o2 = offset(s2), o3 = offset(s3);
 #pragma omp simd
-        for (int i = 1; i < nx - 1; ++i) out_row[i] = 0.25 * (p0[i] + p1[i] + p2[i] + p3[i]);
+        for (int i = 1; i < nx - 1; ++i) out_row[i] = 0.25 * (src[o0 + i] + src[o1 + i] + src[o2 + i] + src[o3 + i]);
         if (nx > 1) edge(nx - 1);
       }
       ub[b] = avg.data();

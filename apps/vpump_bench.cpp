@@ -299,23 +299,24 @@ int main(int argc, char** argv) {
   }
   for (const std::string model : {"tank2d", "loop3d"}) {
     nlohmann::json& j = out["ib"][model];
-    double total = 0.0;
+    double total = 0.0, total1 = 0.0;
     for (const char* p : part) {
       j[std::string(p) + "_ns_per_marker"] = get("ib/" + model + "/" + p + T, "ns_per_marker");
       total += j[std::string(p) + "_ns_per_marker"].get<double>();
+      total1 += get("ib/" + model + "/" + p + T1, "ns_per_marker");
     }
-    double total1 = 0.0;
-    for (const char* p : part) total1 += get("ib/" + model + "/" + p + T1, "ns_per_marker");
     j["markers"] = get("ib/" + model + "/spread" + T, "markers");
     j["ns_per_marker"] = total;
     j["ns_per_marker_1thread"] = total1;
     nlohmann::json& s = out["spectral"][model];
-    s["step_ms"] = 1e3 * get("spectral/" + model + "/step" + T, "");
-    s["ffts_ms"] = 1e3 * get("spectral/" + model + "/ffts" + T, "");
-    s["step_over_ffts"] = s["step_ms"].get<double>() / s["ffts_ms"].get<double>();
-    s["step_ms_1thread"] = 1e3 * get("spectral/" + model + "/step" + T1, "");
-    s["ffts_ms_1thread"] = 1e3 * get("spectral/" + model + "/ffts" + T1, "");
-    s["step_over_ffts_1thread"] = s["step_ms_1thread"].get<double>() / s["ffts_ms_1thread"].get<double>();
+    // At the most threads (no suffix) and at 1 thread ("_1thread").
+    for (const auto& [at, suffix] : {std::pair{T, std::string()}, std::pair{T1, std::string("_1thread")}}) {
+      const double step = 1e3 * get("spectral/" + model + "/step" + at, "");
+      const double ffts = 1e3 * get("spectral/" + model + "/ffts" + at, "");
+      s["step_ms" + suffix] = step;
+      s["ffts_ms" + suffix] = ffts;
+      s["step_over_ffts" + suffix] = step / ffts;
+    }
   }
   // The headline: spreading plus interpolation plus stencils per marker, tank2d.
   out["ib"]["ns_per_marker"] = out["ib"]["tank2d"]["ns_per_marker"];

@@ -10,7 +10,9 @@
 //                  traffic of an in-place (AA-pattern) LBM sweep, 2 Q 8 B per cell.
 //                  The in-place bound in MLUPS is its bandwidth / (2 Q 8 B).
 //  - lbm/<lattice>/<grid>/<kernel>: collide_stream + update_macroscopic, MLUPS,
-//                  the fast kernel (default) and the plain reference.
+//                  the fast kernel (default) and the plain reference; and
+//                  <kernel> = sweep: the fast kernel's in-place stream-collide
+//                  sweep alone, the part the in-place bound is about.
 //  - ib/<model>:   stencil update, spreading and interpolation on the model's
 //                  own structure and grid, ns per marker.
 //  - spectral/<model>: one midpoint step against the 4 D FFTs it performs.
@@ -102,14 +104,16 @@ void update_in_place(benchmark::State& state) {
   state.counters["gbs"] = benchmark::Counter(2.0 * Q * 8.0 * n * state.iterations() / 1e9, benchmark::Counter::kIsRate);
 }
 
+enum class LbmCase { fast, plain, sweep };
+
 template <class L>
-void lbm_step(benchmark::State& state, Grid<L::D> grid, bool fast) {
+void lbm_step(benchmark::State& state, Grid<L::D> grid, LbmCase kind) {
   omp_set_num_threads(static_cast<int>(state.range(0)));
   lbm::Fluid<L> fluid(grid, {lbm::CollisionKind::regularized, 0.51, 3.0 / 16});
   for (auto _ : state) {
-    if (fast) fluid.collide_stream();
-    else fluid.collide_stream_reference();
-    fluid.update_macroscopic();
+    if (kind == LbmCase::plain) fluid.collide_stream_reference();
+    else fluid.collide_stream();
+    if (kind != LbmCase::sweep) fluid.update_macroscopic();
   }
   state.counters["mlups"] =
       benchmark::Counter(static_cast<double>(grid.size()) * state.iterations() / 1e6, benchmark::Counter::kIsRate);
@@ -242,15 +246,17 @@ int main(int argc, char** argv) {
   reg("update/9", update_in_place<9>);
   reg("update/19", update_in_place<19>);
   const double h2 = 20.0 / 512, h3 = 4.0 / 32;
-  for (bool fast : {true, false}) {
-    const std::string k = fast ? "fast" : "plain";
+  for (const auto& [kind, k] : {std::pair{LbmCase::fast, "fast"}, {LbmCase::sweep, "sweep"}, {LbmCase::plain, "plain"}}) {
     if (!quick) {
-      reg("lbm/d2q9/4096x2048/" + k, [=](benchmark::State& s) { lbm_step<lbm::D2Q9>(s, grid2(4096, 2048, h2), fast); });
-      reg("lbm/d3q19/256x128x128/" + k,
-          [=](benchmark::State& s) { lbm_step<lbm::D3Q19>(s, grid3(256, 128, 128, h3), fast); });
+      reg(std::string("lbm/d2q9/4096x2048/") + k,
+          [=](benchmark::State& s) { lbm_step<lbm::D2Q9>(s, grid2(4096, 2048, h2), kind); });
+      reg(std::string("lbm/d3q19/256x128x128/") + k,
+          [=](benchmark::State& s) { lbm_step<lbm::D3Q19>(s, grid3(256, 128, 128, h3), kind); });
     }
-    reg("lbm/d2q9/512x128/" + k, [=](benchmark::State& s) { lbm_step<lbm::D2Q9>(s, grid2(512, 128, h2), fast); });
-    reg("lbm/d3q19/32x128x64/" + k, [=](benchmark::State& s) { lbm_step<lbm::D3Q19>(s, grid3(32, 128, 64, h3), fast); });
+    reg(std::string("lbm/d2q9/512x128/") + k,
+        [=](benchmark::State& s) { lbm_step<lbm::D2Q9>(s, grid2(512, 128, h2), kind); });
+    reg(std::string("lbm/d3q19/32x128x64/") + k,
+        [=](benchmark::State& s) { lbm_step<lbm::D3Q19>(s, grid3(32, 128, 64, h3), kind); });
   }
   const char* part[] = {"stencils", "spread", "interpolate"};
   for (int p = 0; p < 3; ++p) {
@@ -296,6 +302,9 @@ int main(int argc, char** argv) {
     j["model_mlups"] = get("lbm/" + lat + "/" + model + "/fast" + T, "mlups");
     j["model_mlups_1thread"] = get("lbm/" + lat + "/" + model + "/fast" + T1, "mlups");
     j["fraction_of_bound"] = j["mlups"].get<double>() / j["bound_mlups"].get<double>();
+    j["sweep_mlups"] = get("lbm/" + lat + "/" + big + "/sweep" + T, "mlups");
+    j["sweep_mlups_1thread"] = get("lbm/" + lat + "/" + big + "/sweep" + T1, "mlups");
+    j["sweep_fraction_of_bound"] = j["sweep_mlups"].get<double>() / j["bound_mlups"].get<double>();
   }
   for (const std::string model : {"tank2d", "loop3d"}) {
     nlohmann::json& j = out["ib"][model];
@@ -335,6 +344,9 @@ int main(int argc, char** argv) {
     fmt::print("  {:<6} {:>12}      {:8.1f} MLUPS ({:.0f}% of the in-place bound; 1 thread {:.1f}; plain kernel {:.1f})\n",
                lat, j["grid"].get<std::string>(), j["mlups"].get<double>(), 100 * j["fraction_of_bound"].get<double>(),
                j["mlups_1thread"].get<double>(), j["plain_mlups"].get<double>());
+    fmt::print("  {:<6} {:>12}      {:8.1f} MLUPS the stream-collide sweep alone ({:.0f}% of the bound; 1 thread {:.1f})\n",
+               lat, j["grid"].get<std::string>(), j["sweep_mlups"].get<double>(),
+               100 * j["sweep_fraction_of_bound"].get<double>(), j["sweep_mlups_1thread"].get<double>());
     fmt::print("  {:<6} {:>12}      {:8.1f} MLUPS (the model's grid; 1 thread {:.1f})\n", lat,
                j["model_grid"].get<std::string>(), j["model_mlups"].get<double>(),
                j["model_mlups_1thread"].get<double>());

@@ -3,3 +3,10 @@
 add_library(vpump_lbm_fluid units.cpp fluid.cpp)
 add_library(vpump::lbm ALIAS vpump_lbm_fluid)
 target_link_libraries(vpump_lbm_fluid PUBLIC vpump::core OpenMP::OpenMP_CXX PRIVATE fmt::fmt vpump_warnings)
+# No contraction of a * b + c into fused multiply-adds in the kernels. With
+# contraction the compiler fuses the same node code differently in the AA
+# pattern's even and odd sweep (and in the plain kernel), so a run's bits
+# would depend on how often its layout is put back (each checkpoint does), and
+# the fast kernel would match the plain one only to rounding. Without it all
+# of them give the same bits; the cost was within this machine's noise.
+set_source_files_properties(fluid.cpp PROPERTIES COMPILE_OPTIONS "-ffp-contract=off")

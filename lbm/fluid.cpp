@@ -1,9 +1,11 @@
-// Lattice-Boltzmann fluid: push collide-stream and the macroscopic sweep.
-// Each destination node is written by exactly one source, so the OpenMP
-// loops give the same bits whatever the thread count.
+// Lattice-Boltzmann fluid: the in-place AA kernel, the plain two-grid push
+// kernel it is tested against, and the macroscopic sweep. Each memory
+// location is written by exactly one node, so the OpenMP loops give the same
+// bits whatever the thread count.
 #include "lbm/fluid.hpp"
 
 #include <cmath>
+#include <type_traits>
 
 #include "core/error.hpp"
 #include "lbm/node.hpp"
@@ -40,7 +42,6 @@ Fluid<L>::Fluid(const Grid<D>& grid, CollisionParams collision)
       collision_(collision),
       stride_(padded_stride(grid.storage_size())),
       f_(Q * stride_, 0.0),
-      f_next_(Q * stride_, 0.0),
       force_(grid),
       rho_(grid, 1.0),
       u_(grid) {
@@ -60,6 +61,21 @@ struct Extent {
   int nx, ny, nz;
   explicit Extent(const Grid<D>& g) : nx(g.cells[0]), ny(g.cells[1]), nz(D == 3 ? g.cells[D - 1] : 1) {}
 };
+
+/// Walks a row of nx nodes as the fast sweeps do: node 0 alone (its
+/// neighbours wrap in x), blocks of Wide and then of 4 interior nodes as
+/// vectors (contiguous loads and stores, no wrap), the rest alone. body is
+/// called as body.operator()<T>(i) with T = double or a vector of doubles,
+/// for the block of nodes that starts at i.
+template <int Wide, class Body>
+inline __attribute__((always_inline)) void walk_row(int nx, Body&& body) {
+  body.template operator()<double>(0);
+  int i = 1;
+  if constexpr (Wide > 4)
+    for (; i + Wide <= nx - 1; i += Wide) body.template operator()<node::VecW<Wide>>(i);
+  for (; i + 4 <= nx - 1; i += 4) body.template operator()<node::VecW<4>>(i);
+  for (; i < nx; ++i) body.template operator()<double>(i);
+}
 }  // namespace
 
 template <class L>
@@ -76,6 +92,7 @@ void Fluid<L>::initialize(const ScalarField<D>& rho, const VectorField<D>& u) {
         equilibrium<L>(rho.component(0)[idx], v, feq);
         _Pragma("GCC unroll 19") for (int q = 0; q < Q; ++q) f_[q * stride_ + idx] = feq[q];
       }
+  swapped_ = false;
   update_macroscopic();
 }
 
@@ -148,6 +165,8 @@ void Fluid<L>::collide_stream_reference_with(const C& collision) {
 
 template <class L>
 void Fluid<L>::collide_stream_reference() {
+  normalize_layout();
+  if (f_next_.size() != f_.size()) f_next_.assign(f_.size(), 0.0);
   switch (collision_.kind) {
     case CollisionKind::bgk: collide_stream_reference_with(BGK{collision_.tau}); break;
     case CollisionKind::trt: collide_stream_reference_with(TRT{collision_.tau, collision_.trt_magic}); break;
@@ -155,54 +174,99 @@ void Fluid<L>::collide_stream_reference() {
   }
 }
 
+/// x index of the block at i shifted by dx: wrapped for one node (the row's
+/// ends), plain for a vector block (always interior).
+template <class T, int D>
+inline __attribute__((always_inline)) int x_at(const Grid<D>& grid, int i, int dx) {
+  if constexpr (std::is_same_v<T, double>) return grid.wrap(i + dx, 0);
+  else return i + dx;
+}
+
+// The AA pattern (Bailey et al. 2009): one population array, updated in place.
+// An even step collides each node and writes its post-collision population q
+// back to the node's own slot opp(q); an odd step gathers the populations that
+// stream into x (slot opp(q) of x - c_q), collides, and writes population q to
+// slot q of x + c_q, which leaves the natural layout again. Every memory
+// location is read and written by one node only, so the sweep is in place,
+// race-free and independent of the node order and thread count. The values
+// are the push kernel's: the same populations enter the same node code.
+//
 // flatten: every lattice sum of lbm/node.hpp is inlined, so the compile-time
 // zeros fold away (an out-of-line lambda per sum would keep them as calls).
 template <class L>
-template <class C>
-__attribute__((flatten)) void Fluid<L>::collide_stream_with(const C& collision) {
-  using node::Vec;
-  constexpr int W = node::kLanes;
+template <bool odd, class C>
+__attribute__((flatten)) void Fluid<L>::aa_step_with(const C& collision) {
   const Extent<D> e(grid_);
   const int rows = e.ny * e.nz;
   std::array<const double*, 3> force{};
   for (int d = 0; d < D; ++d) force[d] = force_.component(d);
-  std::array<const double*, Q> src{};
-  std::array<double*, Q> dst{};
-  population_pointers(src, dst);
+  double* f = f_.data();
+  const std::size_t stride = stride_;
 #pragma omp parallel for schedule(static)
   for (int row = 0; row < rows; ++row) {
     const int j = row % e.ny, k = row / e.ny;
-    const std::array<std::size_t, Q> dest_row = destination_rows(j, k);
     const std::size_t base = grid_.index(0, j, k);
-    // One node at a time, with the x wrap: the row's two end nodes and the remainder.
-    auto scalar_node = [&](int i) {
-      const std::size_t idx = base + i;
-      std::array<double, Q> f;
-      node::unroll<Q>([&](auto q) { f[q] = src[q][idx]; });
-      std::array<double, 3> F{};
-      for (int d = 0; d < D; ++d) F[d] = force[d][idx];
-      node::Moments<double> m;
-      node::moments<L>(f, F, m);
-      collision.template apply<L>(f, m);
-      node::unroll<Q>([&](auto q) { dst[q][dest_row[q] + grid_.wrap(i + L::c[q][0], 0)] = f[q]; });
-    };
-    scalar_node(0);
-    int i = 1;
-    // W interior nodes per pass: contiguous loads and stores, no wrap.
-    for (; i + W <= e.nx - 1; i += W) {
-      const std::size_t idx = base + i;
-      std::array<Vec, Q> f;
-      node::unroll<Q>([&](auto q) { __builtin_memcpy(&f[q], src[q] + idx, sizeof(Vec)); });
-      std::array<Vec, 3> F{};
-      for (int d = 0; d < D; ++d) __builtin_memcpy(&F[d], force[d] + idx, sizeof(Vec));
-      node::Moments<Vec> m;
-      node::moments<L>(f, F, m);
-      collision.template apply<L>(f, m);
-      node::unroll<Q>([&](auto q) { __builtin_memcpy(dst[q] + dest_row[q] + i + L::c[q][0], &f[q], sizeof(Vec)); });
+    // Storage index of x = 0 of the row each population is read from and written to.
+    std::array<double*, Q> in{}, out{};
+    if constexpr (odd) {
+      const std::array<std::size_t, Q> dest_row = destination_rows(j, k);
+      for (int q = 0; q < Q; ++q) {
+        in[q] = f + L::opp[q] * stride + dest_row[L::opp[q]];
+        out[q] = f + q * stride + dest_row[q];
+      }
+    } else {
+      for (int q = 0; q < Q; ++q) {
+        in[q] = f + q * stride + base;
+        out[q] = f + L::opp[q] * stride + base;
+      }
     }
-    for (; i < e.nx; ++i) scalar_node(i);
+    // x offset of the read and of the write of population q.
+    constexpr auto dx_in = [](int q) { return odd ? -L::c[q][0] : 0; };
+    constexpr auto dx_out = [](int q) { return odd ? L::c[q][0] : 0; };
+    walk_row<node::kWideLanes<L>>(e.nx, [&]<class T>(int i) __attribute__((always_inline)) {
+      std::array<T, Q> fq;
+      node::unroll<Q>([&](auto q) { __builtin_memcpy(&fq[q], in[q] + x_at<T>(grid_, i, dx_in(q)), sizeof(T)); });
+      std::array<T, 3> F{};
+      for (int d = 0; d < D; ++d) __builtin_memcpy(&F[d], force[d] + base + i, sizeof(T));
+      node::Moments<T> m;
+      node::moments<L>(fq, F, m);
+      collision.template apply<L>(fq, m);
+      node::unroll<Q>([&](auto q) { __builtin_memcpy(out[q] + x_at<T>(grid_, i, dx_out(q)), &fq[q], sizeof(T)); });
+    });
   }
-  std::swap(f_, f_next_);
+  swapped_ = !odd;
+}
+
+template <class L>
+template <class C>
+void Fluid<L>::collide_stream_with(const C& collision) {
+  if (swapped_) aa_step_with<true>(collision);
+  else aa_step_with<false>(collision);
+}
+
+template <class L>
+void Fluid<L>::normalize_layout() {
+  if (!swapped_) return;
+  // Stream the stored post-collision populations: natural f_q(x) is the
+  // swapped layout's slot opp(q) at x - c_q, and the reverse, so one swap per
+  // pair of opposite populations does it in place.
+  const Extent<D> e(grid_);
+  const int rows = e.ny * e.nz;
+  double* f = f_.data();
+#pragma omp parallel for schedule(static)
+  for (int row = 0; row < rows; ++row) {
+    const int j = row % e.ny, k = row / e.ny;
+    const std::size_t base = grid_.index(0, j, k);
+    const std::array<std::size_t, Q> dest_row = destination_rows(j, k);
+    for (int q = 1; q < Q; ++q) {
+      const int o = L::opp[q];
+      if (o < q) continue;
+      double* a = f + q * stride_ + base;
+      double* b = f + o * stride_ + dest_row[o];  // the row of x - c_q
+      for (int i = 0; i < e.nx; ++i) std::swap(a[i], b[grid_.wrap(i - L::c[q][0], 0)]);
+    }
+  }
+  swapped_ = false;
 }
 
 template <class L>
@@ -216,24 +280,49 @@ void Fluid<L>::collide_stream() {
 
 template <class L>
 void Fluid<L>::update_macroscopic() {
+  if (swapped_) macroscopic_from<true>();
+  else macroscopic_from<false>();
+}
+
+// rho and the Guo velocity from the post-streaming populations, read where
+// the layout keeps them: slot q of x (natural), or slot opp(q) of x - c_q
+// (after an even AA step). The sums are the plain ones minus the products
+// with zero, in the same order, so the values are the same to the bit.
+template <class L>
+template <bool swapped>
+__attribute__((flatten)) void Fluid<L>::macroscopic_from() {
   const Extent<D> e(grid_);
   const int rows = e.ny * e.nz;
+  const double* f = f_.data();
+  std::array<const double*, 3> force{};
+  std::array<double*, 3> u{};
+  for (int d = 0; d < D; ++d) {
+    force[d] = force_.component(d);
+    u[d] = u_.component(d);
+  }
   double* rho_out = rho_.component(0);
 #pragma omp parallel for schedule(static)
   for (int row = 0; row < rows; ++row) {
     const int j = row % e.ny, k = row / e.ny;
-    for (int i = 0; i < e.nx; ++i) {
-      const std::size_t idx = grid_.index(i, j, k);
-      double rho = 0.0;
-      std::array<double, 3> mom{};
-      _Pragma("GCC unroll 19") for (int q = 0; q < Q; ++q) {
-        const double fq = f_[q * stride_ + idx];
-        rho += fq;
-        for (int d = 0; d < D; ++d) mom[d] += cr<L>[q][d] * fq;
-      }
-      rho_out[idx] = rho;
-      for (int d = 0; d < D; ++d) u_.component(d)[idx] = (mom[d] + 0.5 * force_.component(d)[idx]) / rho;
+    const std::size_t base = grid_.index(0, j, k);
+    std::array<const double*, Q> in{};
+    if constexpr (swapped) {
+      const std::array<std::size_t, Q> dest_row = destination_rows(j, k);
+      for (int q = 0; q < Q; ++q) in[q] = f + L::opp[q] * stride_ + dest_row[L::opp[q]];
+    } else {
+      for (int q = 0; q < Q; ++q) in[q] = f + q * stride_ + base;
     }
+    constexpr auto dx = [](int q) { return swapped ? -L::c[q][0] : 0; };
+    walk_row<node::kWideLanes<L>>(e.nx, [&]<class T>(int i) __attribute__((always_inline)) {
+      std::array<T, Q> fq;
+      node::unroll<Q>([&](auto q) { __builtin_memcpy(&fq[q], in[q] + x_at<T>(grid_, i, dx(q)), sizeof(T)); });
+      std::array<T, 3> F{};
+      for (int d = 0; d < D; ++d) __builtin_memcpy(&F[d], force[d] + base + i, sizeof(T));
+      node::Moments<T> m;
+      node::moments<L>(fq, F, m);
+      __builtin_memcpy(rho_out + base + i, &m.rho, sizeof(T));
+      for (int d = 0; d < D; ++d) __builtin_memcpy(u[d] + base + i, &m.u[d], sizeof(T));
+    });
   }
 }
 

@@ -2,10 +2,17 @@
 // The lattice-Boltzmann fluid on a periodic grid, in lattice units.
 //
 // Populations are stored structure-of-arrays, Q arrays of the grid's storage
-// size. One step is collide_stream() (collide at each node with the Guo force,
-// push to the neighbours) followed by update_macroscopic(), which computes
-// rho and the Guo velocity u = (sum f c + F/2) / rho from the post-streaming
-// populations: the velocity the IB interpolates next (spec/model.md §5).
+// size, in one allocation. One step is collide_stream() (collide at each node
+// with the Guo force and stream, in place by the AA pattern) followed by
+// update_macroscopic(), which computes rho and the Guo velocity
+// u = (sum f c + F/2) / rho from the post-streaming populations: the velocity
+// the IB interpolates next (spec/model.md §5).
+//
+// The AA pattern leaves the populations in one of two layouts, alternately:
+// natural (slot q of node x holds the population q at x) after an odd number
+// of steps, and swapped (slot opp(q) of x holds the post-collision population
+// q of x, not yet streamed) after an even AA step. Everything outside the
+// class sees the natural layout: state() and the plain kernel restore it first.
 #include <array>
 #include <string>
 #include <vector>
@@ -27,8 +34,9 @@ struct CollisionParams {
   double trt_magic = 3.0 / 16.0;
 };
 
-/// Whether the kernels were compiled with fused multiply-adds (VPUMP_NATIVE on
-/// an FMA CPU): then the fast and the plain kernel agree to rounding, not bitwise.
+/// Whether the build targets a CPU with fused multiply-adds (VPUMP_NATIVE on an
+/// FMA CPU). The LBM kernels themselves are compiled without contraction
+/// (lbm/CMakeLists.txt), so the fast and the plain kernel agree bitwise either way.
 bool compiled_with_fma();
 
 template <class L>
@@ -49,11 +57,17 @@ class Fluid {
   VectorField<D>& force() { return force_; }
   [[nodiscard]] const VectorField<D>& force() const { return force_; }
 
-  /// The fast kernel (lbm/node.hpp): compile-time lattice sums, kLanes nodes per operation.
+  /// The fast kernel: in place (AA pattern), the node code of lbm/node.hpp
+  /// (compile-time lattice sums, several nodes per vector operation).
   void collide_stream();
-  /// The plain kernel, one node at a time through collision.hpp: the test oracle.
-  /// Both give the same bits, up to the sign of zeros.
+  /// The plain kernel, one node at a time through collision.hpp, pushing into
+  /// a second population array: the test oracle. Both give the same bits, up
+  /// to the sign of zeros (the kernels are compiled without FMA contraction).
   void collide_stream_reference();
+  /// Puts the populations in the natural layout (a no-op when they are).
+  void normalize_layout();
+  /// Whether the populations are in the AA pattern's swapped layout.
+  [[nodiscard]] bool swapped_layout() const { return swapped_; }
   void update_macroscopic();
   void step() {
     collide_stream();
@@ -71,7 +85,9 @@ class Fluid {
   /// What the next step reads: the populations, and the density and Guo
   /// velocity of the last step (the IB interpolates that velocity first).
   /// The force field is refilled before every step and is not state.
+  /// The populations are returned in the natural layout.
   StateArrays state() {
+    normalize_layout();
     return {{"populations", f_.data(), f_.size()},
             {"density", rho_.component(0), rho_.size_in_doubles()},
             {"velocity", u_.component(0), u_.size_in_doubles()}};
@@ -80,9 +96,13 @@ class Fluid {
  private:
   template <class C>
   void collide_stream_with(const C& collision);
+  template <bool odd, class C>
+  void aa_step_with(const C& collision);
+  template <bool swapped>
+  void macroscopic_from();
   template <class C>
   void collide_stream_reference_with(const C& collision);
-  /// The Q population arrays of f_ (the kernels' source) and f_next_ (their destination).
+  /// The Q population arrays of f_ (the plain kernel's source) and f_next_ (its destination).
   void population_pointers(std::array<const double*, Q>& src, std::array<double*, Q>& dst);
   /// Storage index of x = 0 in the destination row of each population, for source row (j, k).
   [[nodiscard]] std::array<std::size_t, Q> destination_rows(int j, int k) const;
@@ -91,7 +111,9 @@ class Fluid {
   CollisionParams collision_;
   // Q populations in one allocation each, population q at q * stride_.
   std::size_t stride_ = 0;
-  std::vector<double> f_, f_next_;
+  std::vector<double> f_;
+  std::vector<double> f_next_;  // the plain kernel's destination, allocated on its first use
+  bool swapped_ = false;        // the AA layout of f_ (see the top of this file)
   VectorField<D> force_;
   ScalarField<D> rho_;
   VectorField<D> u_;

@@ -1,7 +1,7 @@
 #pragma once
 // The fast per-node LBM kernels: the collision policies of collision.hpp,
 // written once for a value type T that is either one double or a GCC vector
-// of kLanes doubles (several nodes at once), with every lattice sum unrolled
+// of W doubles (several nodes at once), with every lattice sum unrolled
 // at compile time.
 //
 // Why they exist beside collision.hpp. The reference policies loop over the
@@ -9,13 +9,14 @@
 // and IEEE arithmetic does not let the compiler drop x * 0, so D3Q19 spends
 // most of its flops multiplying by zero, one node at a time. Here each term
 // with c_qa = 0 is skipped at compile time, c_qa = +-1 becomes an add or a
-// subtract, and the same code runs on kLanes nodes per instruction.
+// subtract, and the same code runs on W nodes per instruction.
 //
 // The arithmetic is the reference's, term by term and in the same order,
-// minus the terms that are exactly zero. Without FMA the results therefore
-// equal the reference to the last bit, up to the sign of zeros; with FMA the
-// compiler contracts the scalar and the vector code differently and they agree
-// to rounding. The test `FastKernel.MatchesTheReferenceKernel*` asserts both.
+// minus the terms that are exactly zero. The results therefore equal the
+// reference to the last bit, up to the sign of zeros, as long as the compiler
+// does not contract a * b + c into FMAs (it would do so differently in the
+// scalar, the vector and the AA pattern's two sweeps): lbm/CMakeLists.txt
+// compiles the kernels with -ffp-contract=off. `FastKernel.*` asserts it.
 #include <array>
 #include <utility>
 
@@ -23,9 +24,28 @@
 
 namespace vpump::lbm::node {
 
-/// Doubles processed per vector operation of the fast kernel.
-inline constexpr int kLanes = 4;
-using Vec = double __attribute__((vector_size(kLanes * sizeof(double))));
+/// W doubles processed per vector operation (W nodes at once). Spelled out
+/// per width: GCC drops a vector_size attribute that depends on an alias
+/// template's parameter, and the "vector" would silently be one double.
+template <int W>
+struct VecOf;
+template <>
+struct VecOf<4> {
+  using type = double __attribute__((vector_size(4 * sizeof(double))));
+};
+template <>
+struct VecOf<8> {
+  using type = double __attribute__((vector_size(8 * sizeof(double))));
+};
+template <int W>
+using VecW = typename VecOf<W>::type;
+static_assert(sizeof(VecW<4>) == 4 * sizeof(double) && sizeof(VecW<8>) == 8 * sizeof(double));
+/// The widest block of a lattice's sweep. Measured on the project's AVX-512
+/// machine (docs/performance.md): 8 lanes help D2Q9 on one and two threads;
+/// for D3Q19 they spill (19 populations and their equilibria in 32 vector
+/// registers) and lose on two threads, so D3Q19 stays at 4.
+template <class L>
+inline constexpr int kWideLanes = L::Q <= 9 ? 8 : 4;
 
 /// Compile-time loop over q = 0..N-1: body(std::integral_constant<int, q>).
 template <int N, class Body>

@@ -1,15 +1,14 @@
 // The fast kernel (lbm/node.hpp) against the plain reference kernel
 // (lbm/collision.hpp), for every collision on both lattices. The fast kernel
 // does the reference's arithmetic minus the products with zero, in the same
-// order. Without fused multiply-adds (a portable build, VPUMP_NATIVE=OFF) the
-// two must therefore agree exactly (== treats -0 and +0 as equal). With FMA
-// (-march=native on a CPU that has it) the compiler contracts a * b + c
-// differently in the scalar and the vector code, and the two agree to
-// rounding: each of the ~500 operations per node and step rounds once, at
-// most 1.1e-16 relative, so 40 steps bound the drift by about 2e-12 on
-// rho ~ 1; the measured drift is far smaller, and the test allows 1e-12.
+// order, and both are compiled without FMA contraction (lbm/CMakeLists.txt),
+// so they must agree exactly (== treats -0 and +0 as equal), with or without
+// -march=native. (With contraction they agreed to 2.4e-15 after 40 steps.)
 // The grids' x sizes leave a remainder after the vector blocks, so the
-// block, remainder and wrapped end nodes are all used.
+// block, remainder and wrapped end nodes are all used. The fast kernel is the
+// in-place AA pattern, whose layout alternates between steps: the comparison
+// is made after an even and after an odd number of steps, on the populations
+// too (state() puts them back in the natural layout).
 #include <gtest/gtest.h>
 
 #include <algorithm>
@@ -47,19 +46,19 @@ void prepare(Fluid<L>& fluid, const Grid<L::D>& g) {
 }
 
 template <class L>
-void expect_same_as_reference(const Grid<L::D>& g, CollisionKind kind) {
+void expect_same_as_reference(const Grid<L::D>& g, CollisionKind kind, int steps) {
   constexpr int D = L::D;
   const CollisionParams params{kind, 0.53, 3.0 / 16};
   Fluid<L> fast(g, params), plain(g, params);
   prepare(fast, g);
   prepare(plain, g);
-  for (int n = 0; n < 40; ++n) {
+  for (int n = 0; n < steps; ++n) {
     fast.collide_stream();
     fast.update_macroscopic();
     plain.collide_stream_reference();
     plain.update_macroscopic();
   }
-  const double tolerance = compiled_with_fma() ? 1e-12 : 0.0;
+  const double tolerance = 0.0;
   std::size_t differ = 0, nonzero = 0;
   double worst = 0.0;
   auto compare = [&](double a, double b) {
@@ -73,7 +72,13 @@ void expect_same_as_reference(const Grid<L::D>& g, CollisionKind kind) {
       nonzero += plain.velocity().component(d)[idx] != 0.0;
     }
   }
-  EXPECT_EQ(differ, 0u) << collision_name(kind) << ": max |difference| " << worst << ", allowed " << tolerance;
+  EXPECT_EQ(fast.swapped_layout(), steps % 2 == 1);
+  const StateArrays a = fast.state(), b = plain.state();
+  EXPECT_FALSE(fast.swapped_layout());
+  ASSERT_EQ(a[0].size, b[0].size);
+  for (std::size_t n = 0; n < a[0].size; ++n) compare(a[0].data[n], b[0].data[n]);
+  EXPECT_EQ(differ, 0u) << collision_name(kind) << ", " << steps << " steps: max |difference| " << worst
+                        << ", allowed " << tolerance;
   ::testing::Test::RecordProperty("max_difference", std::to_string(worst));
   EXPECT_EQ(nonzero, D * g.storage_size());  // the comparison is not between zeros
 }
@@ -83,13 +88,54 @@ class FastKernel : public ::testing::TestWithParam<CollisionKind> {};
 TEST_P(FastKernel, MatchesTheReferenceKernelD2Q9) {
   Grid<2> g;
   g.cells = {19, 13};
-  expect_same_as_reference<D2Q9>(g, GetParam());
+  expect_same_as_reference<D2Q9>(g, GetParam(), 40);
+  expect_same_as_reference<D2Q9>(g, GetParam(), 41);
 }
 
 TEST_P(FastKernel, MatchesTheReferenceKernelD3Q19) {
   Grid<3> g;
   g.cells = {11, 7, 6};
-  expect_same_as_reference<D3Q19>(g, GetParam());
+  expect_same_as_reference<D3Q19>(g, GetParam(), 40);
+  expect_same_as_reference<D3Q19>(g, GetParam(), 41);
+}
+
+// The layout change alone. Two steps in a row (even, then odd: the odd step
+// gathers from the swapped layout) must equal an even step, an explicit
+// normalize_layout() and another even step: the same populations enter the
+// same node code, and the layout change does no arithmetic, so the two agree
+// exactly. (With FMA contraction they did not: the compiler fused the odd and
+// the even sweep's node code differently, 33 of 4180 values differed by up to
+// 5.6e-17, and a run's bits depended on its checkpoints.)
+TEST(FastKernel, NormalizingTheLayoutIsExactAndInvisible) {
+  Grid<3> g;
+  g.cells = {9, 5, 4};
+  const CollisionParams params{CollisionKind::regularized, 0.6, 3.0 / 16};
+  Fluid<D3Q19> a(g, params), b(g, params);
+  prepare(a, g);
+  prepare(b, g);
+  a.step();
+  ASSERT_TRUE(a.swapped_layout());
+  a.step();
+  ASSERT_FALSE(a.swapped_layout());
+  b.step();
+  const std::vector<double> rho_swapped(b.density().component(0), b.density().component(0) + g.storage_size());
+  b.normalize_layout();
+  ASSERT_FALSE(b.swapped_layout());
+  b.update_macroscopic();  // the same moments, read from the other layout: exact
+  EXPECT_TRUE(std::equal(rho_swapped.begin(), rho_swapped.end(), b.density().component(0)));
+  b.step();
+  ASSERT_TRUE(b.swapped_layout());
+  const double tolerance = 0.0;
+  auto same = [&](const double* x, const double* y, std::size_t n) {
+    std::size_t differ = 0;
+    for (std::size_t i = 0; i < n; ++i) differ += !(std::abs(x[i] - y[i]) <= tolerance);
+    return differ;
+  };
+  for (int d = 0; d < 3; ++d)
+    EXPECT_EQ(same(a.velocity().component(d), b.velocity().component(d), g.storage_size()), 0u);
+  const StateArrays sa = a.state(), sb = b.state();
+  EXPECT_FALSE(b.swapped_layout());
+  EXPECT_EQ(same(sa[0].data, sb[0].data, sa[0].size), 0u);
 }
 
 INSTANTIATE_TEST_SUITE_P(AllCollisions, FastKernel,

@@ -11,8 +11,9 @@
 // with c_qa = 0 is skipped at compile time, c_qa = +-1 becomes an add or a
 // subtract, and the same code runs on W nodes per instruction.
 //
-// The arithmetic is the reference's, term by term and in the same order,
-// minus the terms that are exactly zero. The results therefore equal the
+// For BGK and TRT the arithmetic is the reference's, term by term and in the
+// same order, minus the terms that are exactly zero (the regularised policy is
+// rewritten to need fewer flops and agrees to rounding; see below). The results therefore equal the
 // reference to the last bit, up to the sign of zeros, as long as the compiler
 // does not contract a * b + c into FMAs (it would do so differently in the
 // scalar, the vector and the AA pattern's two sweeps): lbm/CMakeLists.txt
@@ -160,44 +161,76 @@ struct TRT {
   }
 };
 
+/// The regularised collision of collision.hpp, in an equivalent form that
+/// costs about a third of the flops. Every term of the plain version is a
+/// second-order Hermite expansion in c_q: the equilibrium is
+/// w (rho + 3 c.(rho u) + 4.5 Q_q : rho u u), Guo's source
+/// S = w (3 c.F + 4.5 Q_q : (u F + F u)) (its -3 u.F cancels against the
+/// trace part of 9 (c.u)(c.F)), and the kept non-equilibrium part is
+/// 4.5 w Q_q : Pi with Pi = P - rho cs2 I - rho u u + (u F + F u) / 2, where
+/// P = sum_q c_q c_q f_q (the equilibrium's second moment is rho cs2 I + rho u u
+/// on both lattices). So the post-collision population is
+///   f_q = w_q (rho + 3 c_q . B + 4.5 Q_q : A),
+///   B = rho u + F/2,  A = rho u u + keep Pi + (u F + F u) / 2,
+/// with Q_q : A = c_q . A . c_q - cs2 tr A. A and B are made once per node;
+/// each pair q, opp(q) then shares its even part and flips the sign of
+/// 3 w c_q . B. Equal to the plain policy in exact arithmetic; in floating
+/// point it agrees to rounding (tests/lbm/test_fast_kernel.cpp).
 struct Regularized {
   double tau = 1.0;
   template <class L, class T>
   inline __attribute__((always_inline)) void apply(std::array<T, L::Q>& f, const Moments<T>& m) const {
-    std::array<T, L::Q> feq, S;
-    equilibrium<L>(m, feq);
-    guo_source<L>(m, S);
-    // pi[a][b], a <= b, packed: (0,0) (0,1) (0,2) (1,1) (1,2) (2,2).
+    constexpr int D = L::D;
+    // Symmetric tensors packed, a <= b: (0,0) (0,1) (0,2) (1,1) (1,2) (2,2).
     constexpr auto slot = [](int a, int b) { return a * 3 - a * (a - 1) / 2 + (b - a); };
-    std::array<T, 6> pi{};
+    std::array<T, 6> P{};
     unroll<L::Q>([&](auto q) {
-      const T neq = f[q] - feq[q];
-      unroll<L::D>([&](auto a) {
-        unroll<L::D - a>([&](auto bb) {
+      unroll<D>([&](auto a) {
+        unroll<D - a>([&](auto bb) {
           constexpr int b = a + bb;
-          add_scaled<L::c[q][a] * L::c[q][b]>(pi[slot(a, b)], neq);
+          add_scaled<L::c[q][a] * L::c[q][b]>(P[slot(a, b)], f[q]);
         });
       });
     });
-    unroll<L::D>([&](auto a) {
-      unroll<L::D - a>([&](auto bb) {
+    const double keep = 1.0 - 1.0 / tau;
+    std::array<T, 6> A{};
+    std::array<T, 3> B{};
+    T trace{};
+    unroll<D>([&](auto a) {
+      B[a] = m.rho * m.u[a] + 0.5 * m.F[a];
+      unroll<D - a>([&](auto bb) {
         constexpr int b = a + bb;
-        pi[slot(a, b)] += 0.5 * (m.u[a] * m.F[b] + m.F[a] * m.u[b]);
+        const T ruu = m.rho * m.u[a] * m.u[b];
+        const T uf = m.u[a] * m.F[b] + m.F[a] * m.u[b];
+        T pi = P[slot(a, b)] - ruu + 0.5 * uf;
+        if constexpr (a == b) pi -= L::cs2 * m.rho;
+        A[slot(a, b)] = ruu + keep * pi + 0.5 * uf;
+        if constexpr (a == b) trace += A[slot(a, b)];
       });
     });
-    const double keep = 1.0 - 1.0 / tau, pref = 0.5;
+    // The off-diagonal entries enter c.A.c twice.
+    unroll<D>([&](auto a) {
+      unroll<D - a - 1>([&](auto bb) { A[slot(a, a + 1 + bb)] *= 2.0; });
+    });
+    const T t = m.rho - 4.5 * L::cs2 * trace;  // rho + 4.5 Q_0 : A, and the isotropic part of every Q_q : A
     unroll<L::Q>([&](auto q) {
-      T qpi{};
-      unroll<L::D>([&](auto a) {
-        constexpr double diag = cr<L>[q][a] * cr<L>[q][a] - L::cs2;
-        qpi += diag * pi[slot(a, a)];
-        unroll<L::D - a - 1>([&](auto bb) {
-          constexpr int b = a + 1 + bb;
-          constexpr int cc = L::c[q][a] * L::c[q][b];
-          if constexpr (cc != 0) qpi += (2.0 * cc) * pi[slot(a, b)];
+      constexpr int o = L::opp[q];
+      if constexpr (q == 0) {
+        f[0] = L::w[0] * t;
+      } else if constexpr (q < o) {
+        T cac{};
+        unroll<D>([&](auto a) {
+          unroll<D - a>([&](auto bb) {
+            constexpr int b = a + bb;
+            add_scaled<L::c[q][a] * L::c[q][b]>(cac, A[slot(a, b)]);
+          });
         });
-      });
-      f[q] = feq[q] + keep * L::w[q] * 4.5 * qpi + pref * S[q];
+        T cb;
+        dot_c<L, q>(B, cb);
+        const T even = L::w[q] * (t + 4.5 * cac), odd = (3.0 * L::w[q]) * cb;
+        f[q] = even + odd;
+        f[o] = even - odd;
+      }
     });
   }
 };

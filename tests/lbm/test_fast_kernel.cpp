@@ -1,9 +1,13 @@
 // The fast kernel (lbm/node.hpp) against the plain reference kernel
-// (lbm/collision.hpp), for every collision on both lattices. The fast kernel
-// does the reference's arithmetic minus the products with zero, in the same
-// order, and both are compiled without FMA contraction (lbm/CMakeLists.txt),
-// so they must agree exactly (== treats -0 and +0 as equal), with or without
-// -march=native. (With contraction they agreed to 2.4e-15 after 40 steps.)
+// (lbm/collision.hpp), for every collision on both lattices. For BGK and TRT
+// the fast kernel does the reference's arithmetic minus the products with
+// zero, in the same order, and both are compiled without FMA contraction
+// (lbm/CMakeLists.txt), so they must agree exactly (== treats -0 and +0 as
+// equal), with or without -march=native. The fast regularised collision is
+// an equivalent rewriting with a third of the flops (node.hpp), so it agrees
+// to rounding: each step rounds each value a few dozen times at 1.1e-16
+// relative, so 40 steps bound the drift near 1e-13 on rho ~ 1; the test
+// allows 1e-12.
 // The grids' x sizes leave a remainder after the vector blocks, so the
 // block, remainder and wrapped end nodes are all used. The fast kernel is the
 // in-place AA pattern, whose layout alternates between steps: the comparison
@@ -13,6 +17,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
 #include <string>
 #include <vector>
 
@@ -58,7 +63,7 @@ void expect_same_as_reference(const Grid<L::D>& g, CollisionKind kind, int steps
     plain.collide_stream_reference();
     plain.update_macroscopic();
   }
-  const double tolerance = 0.0;
+  const double tolerance = kind == CollisionKind::regularized ? 1e-12 : 0.0;
   std::size_t differ = 0, nonzero = 0;
   double worst = 0.0;
   auto compare = [&](double a, double b) {
@@ -79,7 +84,9 @@ void expect_same_as_reference(const Grid<L::D>& g, CollisionKind kind, int steps
   for (std::size_t n = 0; n < a[0].size; ++n) compare(a[0].data[n], b[0].data[n]);
   EXPECT_EQ(differ, 0u) << collision_name(kind) << ", " << steps << " steps: max |difference| " << worst
                         << ", allowed " << tolerance;
-  ::testing::Test::RecordProperty("max_difference", std::to_string(worst));
+  char worst_text[32];
+  std::snprintf(worst_text, sizeof worst_text, "%.3g", worst);
+  ::testing::Test::RecordProperty("max_difference", worst_text);
   EXPECT_EQ(nonzero, D * g.storage_size());  // the comparison is not between zeros
 }
 

@@ -48,6 +48,11 @@ class Stencils {
     grid_ = grid;
     stencils_.resize(X.cols());
     const int n = static_cast<int>(X.cols());
+    if (kernel.kind == KernelKind::cosine4) {
+      update_cosine4(grid, X, offset);
+      build_slabs();
+      return;
+    }
 #pragma omp parallel for schedule(static)
     for (int k = 0; k < n; ++k) {
       MarkerStencil<D>& st = stencils_[k];
@@ -88,6 +93,41 @@ class Stencils {
   }
 
  private:
+  /// The cosine kernel's stencils, the same arithmetic as DeltaKernel::weights,
+  /// in blocks of markers: the weights of a block are one vectorised loop.
+  void update_cosine4(const Grid<D>& grid, const Points<D>& X, const std::array<double, D>& offset) {
+    constexpr int block = 64;
+    const int n = static_cast<int>(X.cols());
+    const int blocks = (n + block - 1) / block;
+#pragma omp parallel for schedule(static)
+    for (int b = 0; b < blocks; ++b) {
+      const int k0 = b * block, m = std::min(block, n - k0);
+      alignas(64) double r[block * D];
+      alignas(64) double w[4][block * D];
+      for (int j = 0; j < m; ++j)
+        for (int d = 0; d < D; ++d) {
+          const double s = X(d, k0 + j) / grid.h - offset[d];
+          const int first = static_cast<int>(std::floor(s - 2.0)) + 1;
+          MarkerStencil<D>& st = stencils_[k0 + j];
+          for (int a = 0; a < 4; ++a) st.node[d][a] = grid.wrap(first + a, d);
+          r[j * D + d] = s - first;
+        }
+      const int count = m * D;
+#pragma omp simd
+      for (int i = 0; i < count; ++i) {
+        double c = 0.0, sn = 0.0;
+        cosine4_cos_sin(r[i], c, sn);
+        w[0][i] = 0.25 * (1.0 + c);
+        w[1][i] = 0.25 * (1.0 + sn);
+        w[2][i] = 0.25 * (1.0 - c);
+        w[3][i] = 0.25 * (1.0 - sn);
+      }
+      for (int j = 0; j < m; ++j)
+        for (int d = 0; d < D; ++d)
+          for (int a = 0; a < 4; ++a) stencils_[k0 + j].w[d][a] = w[a][j * D + d];
+    }
+  }
+
   void build_slabs() {
     // Slabs of width n / slabs (the last one takes the remainder), at least
     // one support wide. A stencil starting in slab s covers part of s and s + 1

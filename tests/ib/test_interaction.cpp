@@ -166,3 +166,35 @@ TEST(Interaction, ColouredSpreadMatchesTheSerialOneAndIgnoresTheThreadCount2D) {
 TEST(Interaction, ColouredSpreadMatchesTheSerialOneAndIgnoresTheThreadCount3D) {
   check_coloured_spread<3>({12, 10, 17}, 20000);  // slabs along z: 4, the last one 5 wide
 }
+
+// The cosine kernel's stencils are made in vectorised blocks of markers
+// (Stencils::update_cosine4); they must be exactly the per-marker weights of
+// DeltaKernel::weights, and within 1e-15 of phi_cosine4 (libm's cosine), for
+// markers anywhere, in blocks that are full and a last one that is not.
+TEST(Interaction, BlockedCosineStencilsEqualThePerMarkerWeights) {
+  Grid<3> g;
+  g.cells = {16, 12, 10};
+  g.h = 0.3;
+  std::mt19937 rng(7);
+  std::uniform_real_distribution<double> u(-2.0, 6.0);
+  Points<3> X(3, 64 * 3 + 17);
+  for (Eigen::Index k = 0; k < X.cols(); ++k)
+    for (int d = 0; d < 3; ++d) X(d, k) = u(rng);
+  const DeltaKernel kernel = make_kernel(KernelKind::cosine4);
+  const std::array<double, 3> offset{0.5, 0.0, 0.25};
+  const Stencils<3> st(kernel, g, X, offset);
+  double worst = 0.0;
+  for (Eigen::Index k = 0; k < X.cols(); ++k)
+    for (int d = 0; d < 3; ++d) {
+      const double s = X(d, k) / g.h - offset[d];
+      int first = 0;
+      double w[max_kernel_support];
+      kernel.weights(s, first, w);
+      for (int a = 0; a < 4; ++a) {
+        EXPECT_EQ(st[k].node[d][a], g.wrap(first + a, d));
+        EXPECT_EQ(st[k].w[d][a], w[a]) << "marker " << k << " direction " << d;
+        worst = std::max(worst, std::abs(w[a] - phi_cosine4(s - (first + a))));
+      }
+    }
+  EXPECT_LT(worst, 1e-15);
+}

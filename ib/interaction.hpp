@@ -27,6 +27,15 @@
 
 namespace vpump {
 
+/// Four doubles as one vector (GCC's vector extension): a stencil's x row.
+using Row4 = double __attribute__((vector_size(4 * sizeof(double))));
+inline Row4 load_row(const double* p) {
+  Row4 v;
+  __builtin_memcpy(&v, p, sizeof v);
+  return v;
+}
+inline void store_row(double* p, const Row4& v) { __builtin_memcpy(p, &v, sizeof v); }
+
 /// The tensor-product stencil of one marker: wrapped node indices and weights per direction.
 template <int D>
 struct MarkerStencil {
@@ -76,6 +85,26 @@ class Stencils {
   [[nodiscard]] const MarkerStencil<D>& operator[](std::size_t k) const { return stencils_[k]; }
   [[nodiscard]] const Grid<D>& grid() const { return grid_; }
 
+  /// Whether marker k's stencil is four nodes in a row along x without a
+  /// wrap, so each of its x rows is contiguous in memory (for_each_row).
+  [[nodiscard]] bool contiguous_rows(std::size_t k) const {
+    const MarkerStencil<D>& st = stencils_[k];
+    return support_ == 4 && st.node[0][3] == st.node[0][0] + 3;
+  }
+  /// For a contiguous_rows(k) stencil: calls visit(base, wy, wz) for every x
+  /// row, in for_each_node's order. The row's nodes are base + a and their
+  /// weights (w[0][a] * wy) * wz, a = 0..3 (wz = 1 in 2D: the same products).
+  template <class Visit>
+  void for_each_row(std::size_t k, Visit&& visit) const {
+    const MarkerStencil<D>& st = stencils_[k];
+    if constexpr (D == 2) {
+      for (int b = 0; b < 4; ++b) visit(grid_.index(st.node[0][0], st.node[1][b]), st.w[1][b], 1.0);
+    } else {
+      for (int c = 0; c < 4; ++c)
+        for (int b = 0; b < 4; ++b)
+          visit(grid_.index(st.node[0][0], st.node[1][b], st.node[2][c]), st.w[1][b], st.w[2][c]);
+    }
+  }
   /// Calls visit(storage index, weight) for every node of marker k, in a fixed order.
   template <class Visit>
   void for_each_node(std::size_t k, Visit&& visit) const {
@@ -191,6 +220,15 @@ inline void spread_marker(const Stencils<D>& stencils, const Points<D>& F, const
                           double inv_hd, const std::array<double*, D>& f, std::size_t k) {
   std::array<double, D> amount{};
   for (int d = 0; d < D; ++d) amount[d] = F(d, k) * measure(k) * inv_hd;
+  if (stencils.contiguous_rows(k)) {
+    // The same products and sums as below, four contiguous nodes at a time.
+    const Row4 wx = load_row(stencils[k].w[0].data());
+    stencils.for_each_row(k, [&](std::size_t base, double wy, double wz) {
+      const Row4 w = D == 2 ? wx * wy : (wx * wy) * wz;
+      for (int d = 0; d < D; ++d) store_row(f[d] + base, load_row(f[d] + base) + w * amount[d]);
+    });
+    return;
+  }
   stencils.for_each_node(k, [&](std::size_t idx, double w) {
     for (int d = 0; d < D; ++d) f[d][idx] += w * amount[d];
   });
@@ -230,9 +268,21 @@ void interpolate(const Stencils<D>& stencils, const VectorField<D>& velocity, Po
 #pragma omp parallel for schedule(static)
   for (int k = 0; k < markers; ++k) {
     std::array<double, D> sum{};
-    stencils.for_each_node(k, [&](std::size_t idx, double w) {
-      for (int d = 0; d < D; ++d) sum[d] += w * u[d][idx];
-    });
+    if (stencils.contiguous_rows(k)) {
+      // Four partial sums per component, one per x offset, added at the end:
+      // four short dependency chains instead of one long one.
+      const Row4 wx = load_row(stencils[k].w[0].data());
+      std::array<Row4, D> part{};
+      stencils.for_each_row(k, [&](std::size_t base, double wy, double wz) {
+        const Row4 w = D == 2 ? wx * wy : (wx * wy) * wz;
+        for (int d = 0; d < D; ++d) part[d] += w * load_row(u[d] + base);
+      });
+      for (int d = 0; d < D; ++d) sum[d] = (part[d][0] + part[d][1]) + (part[d][2] + part[d][3]);
+    } else {
+      stencils.for_each_node(k, [&](std::size_t idx, double w) {
+        for (int d = 0; d < D; ++d) sum[d] += w * u[d][idx];
+      });
+    }
     for (int d = 0; d < D; ++d) U(d, k) = sum[d];
   }
 }

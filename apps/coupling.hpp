@@ -86,12 +86,11 @@ class LbmCoupling {
     vpump::compute_forces(s_, force_);
   }
   void spread_forces() {
-    auto& f = fluid_.force();
-    f.fill(0.0);
+    auto& f = fluid_.force();  // zeroed by the last step's macroscopic sweep (or still zero)
     force_ *= units_.force_density_to_lattice(1.0);
     spread(stencils_, force_, s_.measure, f);
   }
-  void lbm_step() { fluid_.step(); }
+  void lbm_step() { fluid_.step(lbm::Fluid<L>::ForceAfter::clear); }
 
   Structure<D>& s_;
   lbm::UnitConverter units_;

@@ -9,8 +9,9 @@
 //  - update<Q>:    Q arrays updated in place, a_q[i] = s a_q[i] + t: the memory
 //                  traffic of an in-place (AA-pattern) LBM sweep, 2 Q 8 B per cell.
 //                  The in-place bound in MLUPS is its bandwidth / (2 Q 8 B).
-//  - lbm/<lattice>/<grid>/<kernel>: collide_stream + update_macroscopic, MLUPS,
-//                  the fast kernel (default) and the plain reference; and
+//  - lbm/<lattice>/<grid>/<kernel>: one whole step (populations and the
+//                  density and velocity), MLUPS: the fast kernel's fused step
+//                  (default) and the plain reference's two sweeps; and
 //                  <kernel> = sweep: the fast kernel's in-place stream-collide
 //                  sweep alone, the part the in-place bound is about.
 //  - ib/<model>:   stencil update, spreading and interpolation on the model's
@@ -110,10 +111,16 @@ template <class L>
 void lbm_step(benchmark::State& state, Grid<L::D> grid, LbmCase kind) {
   omp_set_num_threads(static_cast<int>(state.range(0)));
   lbm::Fluid<L> fluid(grid, {lbm::CollisionKind::regularized, 0.51, 3.0 / 16});
+  fluid.step();  // first touch (and the plain kernel's second array) outside the timing
   for (auto _ : state) {
-    if (kind == LbmCase::plain) fluid.collide_stream_reference();
-    else fluid.collide_stream();
-    if (kind != LbmCase::sweep) fluid.update_macroscopic();
+    switch (kind) {
+      case LbmCase::fast: fluid.step(); break;  // the fused step, as the runs use it
+      case LbmCase::sweep: fluid.collide_stream(); break;
+      case LbmCase::plain:
+        fluid.collide_stream_reference();
+        fluid.update_macroscopic();
+        break;
+    }
   }
   state.counters["mlups"] =
       benchmark::Counter(static_cast<double>(grid.size()) * state.iterations() / 1e6, benchmark::Counter::kIsRate);

@@ -4,6 +4,8 @@
 // bits whatever the thread count.
 #include "lbm/fluid.hpp"
 
+#include <omp.h>
+
 #include <cmath>
 #include <type_traits>
 
@@ -195,46 +197,105 @@ inline __attribute__((always_inline)) int x_at(const Grid<D>& grid, int i, int d
 // zeros fold away (an out-of-line lambda per sum would keep them as calls).
 template <class L>
 template <bool odd, class C>
-__attribute__((flatten)) void Fluid<L>::aa_step_with(const C& collision) {
+inline __attribute__((always_inline)) void Fluid<L>::aa_row(const C& collision, int row) {
   const Extent<D> e(grid_);
-  const int rows = e.ny * e.nz;
+  const int j = row % e.ny, k = row / e.ny;
+  const std::size_t base = grid_.index(0, j, k);
   std::array<const double*, 3> force{};
   for (int d = 0; d < D; ++d) force[d] = force_.component(d);
   double* f = f_.data();
-  const std::size_t stride = stride_;
-#pragma omp parallel for schedule(static)
-  for (int row = 0; row < rows; ++row) {
-    const int j = row % e.ny, k = row / e.ny;
-    const std::size_t base = grid_.index(0, j, k);
-    // Storage index of x = 0 of the row each population is read from and written to.
-    std::array<double*, Q> in{}, out{};
-    if constexpr (odd) {
-      const std::array<std::size_t, Q> dest_row = destination_rows(j, k);
-      for (int q = 0; q < Q; ++q) {
-        in[q] = f + L::opp[q] * stride + dest_row[L::opp[q]];
-        out[q] = f + q * stride + dest_row[q];
-      }
-    } else {
-      for (int q = 0; q < Q; ++q) {
-        in[q] = f + q * stride + base;
-        out[q] = f + L::opp[q] * stride + base;
-      }
+  // Storage index of x = 0 of the row each population is read from and written to.
+  std::array<double*, Q> in{}, out{};
+  if constexpr (odd) {
+    const std::array<std::size_t, Q> dest_row = destination_rows(j, k);
+    for (int q = 0; q < Q; ++q) {
+      in[q] = f + L::opp[q] * stride_ + dest_row[L::opp[q]];
+      out[q] = f + q * stride_ + dest_row[q];
     }
-    // x offset of the read and of the write of population q.
-    constexpr auto dx_in = [](int q) { return odd ? -L::c[q][0] : 0; };
-    constexpr auto dx_out = [](int q) { return odd ? L::c[q][0] : 0; };
-    walk_row<node::kWideLanes<L>>(e.nx, [&]<class T>(int i) __attribute__((always_inline)) {
-      std::array<T, Q> fq;
-      node::unroll<Q>([&](auto q) { __builtin_memcpy(&fq[q], in[q] + x_at<T>(grid_, i, dx_in(q)), sizeof(T)); });
-      std::array<T, 3> F{};
-      for (int d = 0; d < D; ++d) __builtin_memcpy(&F[d], force[d] + base + i, sizeof(T));
-      node::Moments<T> m;
-      node::moments<L>(fq, F, m);
-      collision.template apply<L>(fq, m);
-      node::unroll<Q>([&](auto q) { __builtin_memcpy(out[q] + x_at<T>(grid_, i, dx_out(q)), &fq[q], sizeof(T)); });
-    });
+  } else {
+    for (int q = 0; q < Q; ++q) {
+      in[q] = f + q * stride_ + base;
+      out[q] = f + L::opp[q] * stride_ + base;
+    }
+  }
+  // x offset of the read and of the write of population q.
+  constexpr auto dx_in = [](int q) { return odd ? -L::c[q][0] : 0; };
+  constexpr auto dx_out = [](int q) { return odd ? L::c[q][0] : 0; };
+  walk_row<node::kWideLanes<L>>(e.nx, [&]<class T>(int i) __attribute__((always_inline)) {
+    std::array<T, Q> fq;
+    node::unroll<Q>([&](auto q) { __builtin_memcpy(&fq[q], in[q] + x_at<T>(grid_, i, dx_in(q)), sizeof(T)); });
+    std::array<T, 3> F{};
+    for (int d = 0; d < D; ++d) __builtin_memcpy(&F[d], force[d] + base + i, sizeof(T));
+    node::Moments<T> m;
+    node::moments<L>(fq, F, m);
+    collision.template apply<L>(fq, m);
+    node::unroll<Q>([&](auto q) { __builtin_memcpy(out[q] + x_at<T>(grid_, i, dx_out(q)), &fq[q], sizeof(T)); });
+  });
+}
+
+template <class L>
+template <bool odd, class C>
+__attribute__((flatten)) void Fluid<L>::aa_step_with(const C& collision) {
+  const Extent<D> e(grid_);
+  const int rows = e.ny * e.nz;
+#pragma omp parallel for schedule(static)
+  for (int row = 0; row < rows; ++row) aa_row<odd>(collision, row);
+  swapped_ = !odd;
+}
+
+// The sweep and the macroscopic sweep fused, with a lag: the moments of a
+// row need the populations streamed into it, which its neighbour rows write
+// (y +- 1, and z +- 1 in 3D). Each thread sweeps its own slab of units (rows
+// of x in 2D, planes of (x, y) in 3D) in order, and computes the moments of
+// unit u - 1 as soon as unit u is done, while units u - 2 .. u are still in
+// cache. The first and the last unit of a slab also need a neighbour slab's
+// unit; they wait for the barrier. Every value is a function of the finished
+// sweep only, so the result is update_macroscopic()'s, bit for bit, whatever
+// the thread count.
+template <class L>
+template <bool odd, bool clear_force, class C>
+__attribute__((flatten)) void Fluid<L>::fused_step_with(const C& collision) {
+  const Extent<D> e(grid_);
+  const int units = D == 2 ? e.ny : e.nz;
+  const int rows_per_unit = D == 2 ? 1 : e.ny;
+  // After an even sweep the layout is swapped, after an odd one natural.
+  auto sweep = [&](int unit) __attribute__((always_inline)) {
+    for (int r = 0; r < rows_per_unit; ++r) aa_row<odd>(collision, unit * rows_per_unit + r);
+  };
+  auto moments = [&](int unit) __attribute__((always_inline)) {
+    for (int r = 0; r < rows_per_unit; ++r) macroscopic_row<!odd, clear_force>(unit * rows_per_unit + r);
+  };
+#pragma omp parallel
+  {
+    const int threads = omp_get_num_threads(), t = omp_get_thread_num();
+    const int lo = static_cast<int>(static_cast<long>(units) * t / threads);
+    const int hi = static_cast<int>(static_cast<long>(units) * (t + 1) / threads);
+    for (int unit = lo; unit < hi; ++unit) {
+      sweep(unit);
+      if (unit - 1 > lo) moments(unit - 1);
+    }
+#pragma omp barrier
+    if (hi > lo) moments(lo);
+    if (hi - 1 > lo) moments(hi - 1);
   }
   swapped_ = !odd;
+}
+
+template <class L>
+template <class C>
+void Fluid<L>::step_with(const C& collision, ForceAfter after) {
+  const bool clear = after == ForceAfter::clear;
+  if (swapped_) clear ? fused_step_with<true, true>(collision) : fused_step_with<true, false>(collision);
+  else clear ? fused_step_with<false, true>(collision) : fused_step_with<false, false>(collision);
+}
+
+template <class L>
+void Fluid<L>::step(ForceAfter after) {
+  switch (collision_.kind) {
+    case CollisionKind::bgk: step_with(node::BGK{collision_.tau}, after); break;
+    case CollisionKind::trt: step_with(node::TRT{collision_.tau, collision_.trt_magic}, after); break;
+    case CollisionKind::regularized: step_with(node::Regularized{collision_.tau}, after); break;
+  }
 }
 
 template <class L>
@@ -279,9 +340,10 @@ void Fluid<L>::collide_stream() {
 }
 
 template <class L>
-void Fluid<L>::update_macroscopic() {
-  if (swapped_) macroscopic_from<true>();
-  else macroscopic_from<false>();
+void Fluid<L>::update_macroscopic(ForceAfter after) {
+  const bool clear = after == ForceAfter::clear;
+  if (swapped_) clear ? macroscopic_from<true, true>() : macroscopic_from<true, false>();
+  else clear ? macroscopic_from<false, true>() : macroscopic_from<false, false>();
 }
 
 // rho and the Guo velocity from the post-streaming populations, read where
@@ -289,41 +351,50 @@ void Fluid<L>::update_macroscopic() {
 // (after an even AA step). The sums are the plain ones minus the products
 // with zero, in the same order, so the values are the same to the bit.
 template <class L>
-template <bool swapped>
-__attribute__((flatten)) void Fluid<L>::macroscopic_from() {
+template <bool swapped, bool clear_force>
+inline __attribute__((always_inline)) void Fluid<L>::macroscopic_row(int row) {
   const Extent<D> e(grid_);
-  const int rows = e.ny * e.nz;
+  const int j = row % e.ny, k = row / e.ny;
+  const std::size_t base = grid_.index(0, j, k);
   const double* f = f_.data();
-  std::array<const double*, 3> force{};
+  std::array<double*, 3> force{};
   std::array<double*, 3> u{};
   for (int d = 0; d < D; ++d) {
     force[d] = force_.component(d);
     u[d] = u_.component(d);
   }
   double* rho_out = rho_.component(0);
-#pragma omp parallel for schedule(static)
-  for (int row = 0; row < rows; ++row) {
-    const int j = row % e.ny, k = row / e.ny;
-    const std::size_t base = grid_.index(0, j, k);
-    std::array<const double*, Q> in{};
-    if constexpr (swapped) {
-      const std::array<std::size_t, Q> dest_row = destination_rows(j, k);
-      for (int q = 0; q < Q; ++q) in[q] = f + L::opp[q] * stride_ + dest_row[L::opp[q]];
-    } else {
-      for (int q = 0; q < Q; ++q) in[q] = f + q * stride_ + base;
-    }
-    constexpr auto dx = [](int q) { return swapped ? -L::c[q][0] : 0; };
-    walk_row<node::kWideLanes<L>>(e.nx, [&]<class T>(int i) __attribute__((always_inline)) {
-      std::array<T, Q> fq;
-      node::unroll<Q>([&](auto q) { __builtin_memcpy(&fq[q], in[q] + x_at<T>(grid_, i, dx(q)), sizeof(T)); });
-      std::array<T, 3> F{};
-      for (int d = 0; d < D; ++d) __builtin_memcpy(&F[d], force[d] + base + i, sizeof(T));
-      node::Moments<T> m;
-      node::moments<L>(fq, F, m);
-      __builtin_memcpy(rho_out + base + i, &m.rho, sizeof(T));
-      for (int d = 0; d < D; ++d) __builtin_memcpy(u[d] + base + i, &m.u[d], sizeof(T));
-    });
+  std::array<const double*, Q> in{};
+  if constexpr (swapped) {
+    const std::array<std::size_t, Q> dest_row = destination_rows(j, k);
+    for (int q = 0; q < Q; ++q) in[q] = f + L::opp[q] * stride_ + dest_row[L::opp[q]];
+  } else {
+    for (int q = 0; q < Q; ++q) in[q] = f + q * stride_ + base;
   }
+  constexpr auto dx = [](int q) { return swapped ? -L::c[q][0] : 0; };
+  walk_row<node::kWideLanes<L>>(e.nx, [&]<class T>(int i) __attribute__((always_inline)) {
+    std::array<T, Q> fq;
+    node::unroll<Q>([&](auto q) { __builtin_memcpy(&fq[q], in[q] + x_at<T>(grid_, i, dx(q)), sizeof(T)); });
+    std::array<T, 3> F{};
+    for (int d = 0; d < D; ++d) __builtin_memcpy(&F[d], force[d] + base + i, sizeof(T));
+    node::Moments<T> m;
+    node::moments<L>(fq, F, m);
+    __builtin_memcpy(rho_out + base + i, &m.rho, sizeof(T));
+    for (int d = 0; d < D; ++d) __builtin_memcpy(u[d] + base + i, &m.u[d], sizeof(T));
+    if constexpr (clear_force) {
+      const T zero{};
+      for (int d = 0; d < D; ++d) __builtin_memcpy(force[d] + base + i, &zero, sizeof(T));
+    }
+  });
+}
+
+template <class L>
+template <bool swapped, bool clear_force>
+__attribute__((flatten)) void Fluid<L>::macroscopic_from() {
+  const Extent<D> e(grid_);
+  const int rows = e.ny * e.nz;
+#pragma omp parallel for schedule(static)
+  for (int row = 0; row < rows; ++row) macroscopic_row<swapped, clear_force>(row);
 }
 
 template <class L>

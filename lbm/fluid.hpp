@@ -68,11 +68,14 @@ class Fluid {
   void normalize_layout();
   /// Whether the populations are in the AA pattern's swapped layout.
   [[nodiscard]] bool swapped_layout() const { return swapped_; }
-  void update_macroscopic();
-  void step() {
-    collide_stream();
-    update_macroscopic();
-  }
+  /// rho and the Guo velocity from the post-streaming populations. With
+  /// ForceAfter::clear the force field is zeroed in the same sweep, after its
+  /// last use in the step, ready for the next step's spreading.
+  enum class ForceAfter { keep, clear };
+  void update_macroscopic(ForceAfter after = ForceAfter::keep);
+  /// collide_stream() then update_macroscopic(after), fused into one pass
+  /// over memory (see fused_step_with); the same bits.
+  void step(ForceAfter after = ForceAfter::keep);
 
   [[nodiscard]] const ScalarField<D>& density() const { return rho_; }
   [[nodiscard]] const VectorField<D>& velocity() const { return u_; }
@@ -98,7 +101,15 @@ class Fluid {
   void collide_stream_with(const C& collision);
   template <bool odd, class C>
   void aa_step_with(const C& collision);
-  template <bool swapped>
+  template <bool odd, class C>
+  void aa_row(const C& collision, int row);
+  template <bool odd, bool clear_force, class C>
+  void fused_step_with(const C& collision);
+  template <class C>
+  void step_with(const C& collision, ForceAfter after);
+  template <bool swapped, bool clear_force>
+  void macroscopic_row(int row);
+  template <bool swapped, bool clear_force>
   void macroscopic_from();
   template <class C>
   void collide_stream_reference_with(const C& collision);

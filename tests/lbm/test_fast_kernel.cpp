@@ -21,6 +21,8 @@
 #include <string>
 #include <vector>
 
+#include <omp.h>
+
 #include "lbm/fluid.hpp"
 
 using namespace vpump;
@@ -143,6 +145,74 @@ TEST(FastKernel, NormalizingTheLayoutIsExactAndInvisible) {
   const StateArrays sa = a.state(), sb = b.state();
   EXPECT_FALSE(b.swapped_layout());
   EXPECT_EQ(same(sa[0].data, sb[0].data, sa[0].size), 0u);
+}
+
+// The force field cleared in the macroscopic sweep (what the IB coupling asks
+// for) gives the step of a separate clear, and leaves every node zero.
+TEST(FastKernel, ClearingTheForceInTheSweepIsASeparateClear) {
+  Grid<2> g;
+  g.cells = {21, 9};
+  const CollisionParams params{CollisionKind::regularized, 0.55, 3.0 / 16};
+  Fluid<D2Q9> a(g, params), b(g, params);
+  prepare(a, g);
+  prepare(b, g);
+  for (int n = 0; n < 3; ++n) {
+    a.step(Fluid<D2Q9>::ForceAfter::clear);
+    b.step();
+    b.force().fill(0.0);
+    for (std::size_t idx = 0; idx < g.storage_size(); ++idx)
+      for (int d = 0; d < 2; ++d) a.force().component(d)[idx] = b.force().component(d)[idx] = 1e-5 * (n + 1) * (d + 1);
+  }
+  a.step(Fluid<D2Q9>::ForceAfter::clear);
+  b.step();
+  for (int d = 0; d < 2; ++d) {
+    EXPECT_TRUE(std::equal(a.velocity().component(d), a.velocity().component(d) + g.storage_size(),
+                           b.velocity().component(d)));
+    EXPECT_TRUE(std::all_of(a.force().component(d), a.force().component(d) + g.storage_size(),
+                            [](double x) { return x == 0.0; }));
+  }
+}
+
+// The fused step (sweep and moments in one pass, the moments lagging a unit
+// behind) against the two sweeps one after the other, on 1 and 2 threads,
+// after even and odd step counts, with slabs of 1, 2 and more units per
+// thread (the first and last unit of a slab wait for the barrier).
+template <class L>
+void expect_fused_equals_separate(const Grid<L::D>& g) {
+  constexpr int D = L::D;
+  const CollisionParams params{CollisionKind::regularized, 0.53, 3.0 / 16};
+  for (int threads : {1, 2}) {
+    omp_set_num_threads(threads);
+    Fluid<L> fused(g, params), separate(g, params);
+    prepare(fused, g);
+    prepare(separate, g);
+    for (int n = 0; n < 5; ++n) {
+      fused.step();
+      separate.collide_stream();
+      separate.update_macroscopic();
+      EXPECT_TRUE(std::equal(fused.density().component(0), fused.density().component(0) + g.storage_size(),
+                             separate.density().component(0)))
+          << threads << " threads, step " << n;
+      for (int d = 0; d < D; ++d)
+        EXPECT_TRUE(std::equal(fused.velocity().component(d), fused.velocity().component(d) + g.storage_size(),
+                               separate.velocity().component(d)))
+            << threads << " threads, step " << n;
+    }
+  }
+  omp_set_num_threads(2);
+}
+
+TEST(FastKernel, FusedStepEqualsTheTwoSweeps) {
+  for (int ny : {2, 3, 4, 9}) {
+    Grid<2> g;
+    g.cells = {13, ny};
+    expect_fused_equals_separate<D2Q9>(g);
+  }
+  for (int nz : {2, 3, 5}) {
+    Grid<3> g;
+    g.cells = {7, 4, nz};
+    expect_fused_equals_separate<D3Q19>(g);
+  }
 }
 
 INSTANTIATE_TEST_SUITE_P(AllCollisions, FastKernel,

@@ -111,8 +111,7 @@ template <class L>
 void lbm_step(benchmark::State& state, Grid<L::D> grid, LbmCase kind) {
   omp_set_num_threads(static_cast<int>(state.range(0)));
   lbm::Fluid<L> fluid(grid, {lbm::CollisionKind::regularized, 0.51, 3.0 / 16});
-  fluid.step();  // first touch (and the plain kernel's second array) outside the timing
-  for (auto _ : state) {
+  auto one = [&] {
     switch (kind) {
       case LbmCase::fast: fluid.step(); break;  // the fused step, as the runs use it
       case LbmCase::sweep: fluid.collide_stream(); break;
@@ -121,7 +120,9 @@ void lbm_step(benchmark::State& state, Grid<L::D> grid, LbmCase kind) {
         fluid.update_macroscopic();
         break;
     }
-  }
+  };
+  one();  // first touch (and the plain kernel's second array) outside the timing
+  for (auto _ : state) one();
   state.counters["mlups"] =
       benchmark::Counter(static_cast<double>(grid.size()) * state.iterations() / 1e6, benchmark::Counter::kIsRate);
 }

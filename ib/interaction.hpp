@@ -27,6 +27,12 @@
 
 namespace vpump {
 
+/// Structures with fewer markers run their IB loops on one thread: an OpenMP
+/// region costs more than the work of a few thousand markers (tank2d's 6070
+/// took 46 ns per marker on 2 threads against 28 on one; vpump_bench). The
+/// results do not depend on the switch.
+inline constexpr std::size_t kParallelMarkers = 16384;
+
 /// Four doubles as one vector (GCC's vector extension): a stencil's x row.
 using Row4 = double __attribute__((vector_size(4 * sizeof(double))));
 inline Row4 load_row(const double* p) {
@@ -62,7 +68,7 @@ class Stencils {
       build_slabs();
       return;
     }
-#pragma omp parallel for schedule(static)
+#pragma omp parallel for schedule(static) if (static_cast<std::size_t>(n) >= kParallelMarkers)
     for (int k = 0; k < n; ++k) {
       MarkerStencil<D>& st = stencils_[k];
       for (int d = 0; d < D; ++d) {
@@ -128,7 +134,7 @@ class Stencils {
     constexpr int block = 64;
     const int n = static_cast<int>(X.cols());
     const int blocks = (n + block - 1) / block;
-#pragma omp parallel for schedule(static)
+#pragma omp parallel for schedule(static) if (static_cast<std::size_t>(n) >= kParallelMarkers)
     for (int b = 0; b < blocks; ++b) {
       const int k0 = b * block, m = std::min(block, n - k0);
       alignas(64) double r[block * D];
@@ -207,7 +213,7 @@ void for_each_marker_coloured(const Stencils<D>& stencils, SpreadOne&& spread_on
   // spread cost more than spreading a few thousand markers (tank2d's 6070,
   // a test membrane). The order is the coloured one either way, so the bits
   // do not depend on the switch.
-  const bool parallel = stencils.size() >= 16384;
+  const bool parallel = stencils.size() >= kParallelMarkers;
   for (int colour = 0; colour < 2; ++colour) {
 #pragma omp parallel for schedule(dynamic, 1) if (parallel)
     for (int pair = 0; pair < slabs / 2; ++pair) stencils.for_each_marker_in_slab(2 * pair + colour, spread_one);
@@ -265,7 +271,7 @@ void interpolate(const Stencils<D>& stencils, const VectorField<D>& velocity, Po
   std::array<const double*, D> u{};
   for (int d = 0; d < D; ++d) u[d] = velocity.component(d);
   const int markers = static_cast<int>(stencils.size());
-#pragma omp parallel for schedule(static)
+#pragma omp parallel for schedule(static) if (stencils.size() >= kParallelMarkers)
   for (int k = 0; k < markers; ++k) {
     std::array<double, D> sum{};
     if (stencils.contiguous_rows(k)) {
@@ -302,7 +308,7 @@ void spread_component(const Stencils<D>& stencils, const Points<D>& F, int a, co
 template <int D>
 void interpolate_component(const Stencils<D>& stencils, const double* field, int a, Points<D>& U) {
   const int markers = static_cast<int>(stencils.size());
-#pragma omp parallel for schedule(static)
+#pragma omp parallel for schedule(static) if (stencils.size() >= kParallelMarkers)
   for (int k = 0; k < markers; ++k) {
     double sum = 0.0;
     stencils.for_each_node(k, [&](std::size_t idx, double w) { sum += w * field[idx]; });

@@ -6,12 +6,13 @@
 // with the Guo force and stream, in place by the AA pattern) followed by
 // update_macroscopic(), which computes rho and the Guo velocity
 // u = (sum f c + F/2) / rho from the post-streaming populations: the velocity
-// the IB interpolates next (spec/model.md §5).
+// the IB interpolates next (spec/model.md §5). step() does both in one pass.
 //
-// The AA pattern leaves the populations in one of two layouts, alternately:
-// natural (slot q of node x holds the population q at x) after an odd number
-// of steps, and swapped (slot opp(q) of x holds the post-collision population
-// q of x, not yet streamed) after an even AA step. Everything outside the
+// The AA pattern's sweeps alternate and so do the layouts they leave: the
+// even sweep (the first one, from the natural layout, where slot q of node x
+// holds the population q at x) leaves the swapped layout (slot opp(q) of x
+// holds the post-collision population q of x, not yet streamed); the odd
+// sweep, from that, leaves the natural layout again. Everything outside the
 // class sees the natural layout: state() and the plain kernel restore it first.
 #include <array>
 #include <string>
@@ -61,8 +62,10 @@ class Fluid {
   /// (compile-time lattice sums, several nodes per vector operation).
   void collide_stream();
   /// The plain kernel, one node at a time through collision.hpp, pushing into
-  /// a second population array: the test oracle. Both give the same bits, up
-  /// to the sign of zeros (the kernels are compiled without FMA contraction).
+  /// a second population array: the test oracle. For BGK and TRT both give the
+  /// same bits, up to the sign of zeros (the kernels are compiled without FMA
+  /// contraction); the fast regularised collision is an equivalent rewriting
+  /// and agrees to rounding.
   void collide_stream_reference();
   /// Puts the populations in the natural layout (a no-op when they are).
   void normalize_layout();
@@ -120,7 +123,7 @@ class Fluid {
 
   Grid<D> grid_;
   CollisionParams collision_;
-  // Q populations in one allocation each, population q at q * stride_.
+  // The Q populations in one allocation, population q at q * stride_.
   std::size_t stride_ = 0;
   std::vector<double> f_;
   std::vector<double> f_next_;  // the plain kernel's destination, allocated on its first use

@@ -184,6 +184,19 @@ inline __attribute__((always_inline)) int x_at(const Grid<D>& grid, int i, int d
   else return i + dx;
 }
 
+/// The start of both sweeps for the block of nodes at i (T = double or a
+/// vector): its post-streaming populations, read from in[q] shifted by dx(q)
+/// in x, its force, and their moments.
+template <class L, class T, class In, class Dx>
+inline __attribute__((always_inline)) void load_block(const Grid<L::D>& grid, const In& in, Dx dx,
+                                                      const std::array<double*, 3>& force, std::size_t base, int i,
+                                                      std::array<T, L::Q>& fq, node::Moments<T>& m) {
+  node::unroll<L::Q>([&](auto q) { __builtin_memcpy(&fq[q], in[q] + x_at<T>(grid, i, dx(q)), sizeof(T)); });
+  std::array<T, 3> F{};
+  for (int d = 0; d < L::D; ++d) __builtin_memcpy(&F[d], force[d] + base + i, sizeof(T));
+  node::moments<L>(fq, F, m);
+}
+
 // The AA pattern (Bailey et al. 2009): one population array, updated in place.
 // An even step collides each node and writes its post-collision population q
 // back to the node's own slot opp(q); an odd step gathers the populations that
@@ -201,7 +214,7 @@ inline __attribute__((always_inline)) void Fluid<L>::aa_row(const C& collision, 
   const Extent<D> e(grid_);
   const int j = row % e.ny, k = row / e.ny;
   const std::size_t base = grid_.index(0, j, k);
-  std::array<const double*, 3> force{};
+  std::array<double*, 3> force{};
   for (int d = 0; d < D; ++d) force[d] = force_.component(d);
   double* f = f_.data();
   // Storage index of x = 0 of the row each population is read from and written to.
@@ -223,11 +236,8 @@ inline __attribute__((always_inline)) void Fluid<L>::aa_row(const C& collision, 
   constexpr auto dx_out = [](int q) { return odd ? L::c[q][0] : 0; };
   walk_row<node::kWideLanes<L>>(e.nx, [&]<class T>(int i) __attribute__((always_inline)) {
     std::array<T, Q> fq;
-    node::unroll<Q>([&](auto q) { __builtin_memcpy(&fq[q], in[q] + x_at<T>(grid_, i, dx_in(q)), sizeof(T)); });
-    std::array<T, 3> F{};
-    for (int d = 0; d < D; ++d) __builtin_memcpy(&F[d], force[d] + base + i, sizeof(T));
     node::Moments<T> m;
-    node::moments<L>(fq, F, m);
+    load_block<L>(grid_, in, dx_in, force, base, i, fq, m);
     collision.template apply<L>(fq, m);
     node::unroll<Q>([&](auto q) { __builtin_memcpy(out[q] + x_at<T>(grid_, i, dx_out(q)), &fq[q], sizeof(T)); });
   });
@@ -374,11 +384,8 @@ inline __attribute__((always_inline)) void Fluid<L>::macroscopic_row(int row) {
   constexpr auto dx = [](int q) { return swapped ? -L::c[q][0] : 0; };
   walk_row<node::kWideLanes<L>>(e.nx, [&]<class T>(int i) __attribute__((always_inline)) {
     std::array<T, Q> fq;
-    node::unroll<Q>([&](auto q) { __builtin_memcpy(&fq[q], in[q] + x_at<T>(grid_, i, dx(q)), sizeof(T)); });
-    std::array<T, 3> F{};
-    for (int d = 0; d < D; ++d) __builtin_memcpy(&F[d], force[d] + base + i, sizeof(T));
     node::Moments<T> m;
-    node::moments<L>(fq, F, m);
+    load_block<L>(grid_, in, dx, force, base, i, fq, m);
     __builtin_memcpy(rho_out + base + i, &m.rho, sizeof(T));
     for (int d = 0; d < D; ++d) __builtin_memcpy(u[d] + base + i, &m.u[d], sizeof(T));
     if constexpr (clear_force) {

@@ -65,6 +65,7 @@ class LbmCoupling {
   /// After the state arrays and the structure were read back: the step count
   /// and the IB time reached, and the stencils of the restored positions.
   void restored(long steps, double ib_seconds) {
+    fluid_.state_restored();
     steps_ = steps;
     ib_seconds_ = ib_seconds;
     stencils_.update(kernel_, fluid_.grid(), s_.position);

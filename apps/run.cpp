@@ -452,6 +452,7 @@ class LbmSolver {
     j["nu_lb"] = units_.nu_lb();
     j["grid_reynolds_u_ref"] = units_.grid_reynolds(u_ref_);
     j["collision"] = lbm::collision_name(collision_.kind);
+    j["precision"] = lbm::precision_name(collision_.precision);
     j["lattice"] = D == 2 ? "D2Q9" : "D3Q19";
   }
   void summarize_failure(nlohmann::json& j) const { j["max_mach"] = max_mach_; }
@@ -471,6 +472,7 @@ class LbmSolver {
     lbm::CollisionParams p;
     p.kind = lbm::collision_from_name(c.choice("lbm.collision", {"bgk", "trt", "regularized"}));
     p.trt_magic = c.positive("lbm.trt_magic");
+    p.precision = lbm::precision_from_name(c.choice("lbm.precision", {"double", "single"}));
     return p;
   }
   static double lbm_dt(Config& c, const RunSettings& s, double h, double u_ref) {

@@ -37,6 +37,8 @@ const Schema& vpump_schema() {
         .add("lbm.collision", "regularized", "bgk, trt or regularized (default: the only one stable on every tank2d case)")
         .add("lbm.mach", "0.08", "target Mach number at lbm.u_ref; sets dt when time.dt = auto")
         .add("lbm.u_ref", "30", "reference speed for the Mach target, cm/s (measured peak ~27 cm/s at 2.15 Hz)")
+        .add("lbm.precision", "double",
+             "storage of the populations: double, or single (f - w in float, half the memory; arithmetic stays double)")
         .add("lbm.trt_magic", "0.1875", "TRT magic parameter Lambda = (tau+ - 1/2)(tau- - 1/2)")
         .add("lbm.mach_limit", "0.2", "a run whose max Mach number exceeds this stops with exit 3")
         .add("spectral.cfl_limit", "1", "a spectral run whose max CFL number u dt / h exceeds this stops with exit 3")

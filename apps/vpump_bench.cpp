@@ -13,7 +13,9 @@
 //                  density and velocity), MLUPS: the fast kernel's fused step
 //                  (default) and the plain reference's two sweeps; and
 //                  <kernel> = sweep: the fast kernel's in-place stream-collide
-//                  sweep alone, the part the in-place bound is about.
+//                  sweep alone, the part the in-place bound is about; and
+//                  single, single_sweep: the same with single-precision
+//                  populations, whose bound is twice the double one.
 //  - ib/<model>:   stencil update, spreading and interpolation on the model's
 //                  own structure and grid, ns per marker.
 //  - spectral/<model>: one midpoint step against the 4 D FFTs it performs.
@@ -108,9 +110,9 @@ void update_in_place(benchmark::State& state) {
 enum class LbmCase { fast, plain, sweep };
 
 template <class L>
-void lbm_step(benchmark::State& state, Grid<L::D> grid, LbmCase kind) {
+void lbm_step(benchmark::State& state, Grid<L::D> grid, LbmCase kind, lbm::Precision precision) {
   omp_set_num_threads(static_cast<int>(state.range(0)));
-  lbm::Fluid<L> fluid(grid, {lbm::CollisionKind::regularized, 0.51, 3.0 / 16});
+  lbm::Fluid<L> fluid(grid, {lbm::CollisionKind::regularized, 0.51, 3.0 / 16, precision});
   auto one = [&] {
     switch (kind) {
       case LbmCase::fast: fluid.step(); break;  // the fused step, as the runs use it
@@ -254,17 +256,21 @@ int main(int argc, char** argv) {
   reg("update/9", update_in_place<9>);
   reg("update/19", update_in_place<19>);
   const double h2 = 20.0 / 512, h3 = 4.0 / 32;
-  for (const auto& [kind, k] : {std::pair{LbmCase::fast, "fast"}, {LbmCase::sweep, "sweep"}, {LbmCase::plain, "plain"}}) {
+  using lbm::Precision;
+  for (const auto& [kind, precision, k] :
+       {std::tuple{LbmCase::fast, Precision::double_, "fast"}, {LbmCase::sweep, Precision::double_, "sweep"},
+        {LbmCase::plain, Precision::double_, "plain"}, {LbmCase::fast, Precision::single, "single"},
+        {LbmCase::sweep, Precision::single, "single_sweep"}}) {
     if (!quick) {
       reg(std::string("lbm/d2q9/4096x2048/") + k,
-          [=](benchmark::State& s) { lbm_step<lbm::D2Q9>(s, grid2(4096, 2048, h2), kind); });
+          [=](benchmark::State& s) { lbm_step<lbm::D2Q9>(s, grid2(4096, 2048, h2), kind, precision); });
       reg(std::string("lbm/d3q19/256x128x128/") + k,
-          [=](benchmark::State& s) { lbm_step<lbm::D3Q19>(s, grid3(256, 128, 128, h3), kind); });
+          [=](benchmark::State& s) { lbm_step<lbm::D3Q19>(s, grid3(256, 128, 128, h3), kind, precision); });
     }
     reg(std::string("lbm/d2q9/512x128/") + k,
-        [=](benchmark::State& s) { lbm_step<lbm::D2Q9>(s, grid2(512, 128, h2), kind); });
+        [=](benchmark::State& s) { lbm_step<lbm::D2Q9>(s, grid2(512, 128, h2), kind, precision); });
     reg(std::string("lbm/d3q19/32x128x64/") + k,
-        [=](benchmark::State& s) { lbm_step<lbm::D3Q19>(s, grid3(32, 128, 64, h3), kind); });
+        [=](benchmark::State& s) { lbm_step<lbm::D3Q19>(s, grid3(32, 128, 64, h3), kind, precision); });
   }
   const char* part[] = {"stencils", "spread", "interpolate"};
   for (int p = 0; p < 3; ++p) {
@@ -313,6 +319,17 @@ int main(int argc, char** argv) {
     j["sweep_mlups"] = get("lbm/" + lat + "/" + big + "/sweep" + T, "mlups");
     j["sweep_mlups_1thread"] = get("lbm/" + lat + "/" + big + "/sweep" + T1, "mlups");
     j["sweep_fraction_of_bound"] = j["sweep_mlups"].get<double>() / j["bound_mlups"].get<double>();
+    // Single-precision populations: half the bytes, twice the bound.
+    nlohmann::json& s = j["single"];
+    s["bound_mlups"] = 2.0 * j["bound_mlups"].get<double>();
+    s["mlups"] = get("lbm/" + lat + "/" + big + "/single" + T, "mlups");
+    s["mlups_1thread"] = get("lbm/" + lat + "/" + big + "/single" + T1, "mlups");
+    s["fraction_of_bound"] = s["mlups"].get<double>() / s["bound_mlups"].get<double>();
+    s["sweep_mlups"] = get("lbm/" + lat + "/" + big + "/single_sweep" + T, "mlups");
+    s["sweep_mlups_1thread"] = get("lbm/" + lat + "/" + big + "/single_sweep" + T1, "mlups");
+    s["sweep_fraction_of_bound"] = s["sweep_mlups"].get<double>() / s["bound_mlups"].get<double>();
+    s["model_mlups"] = get("lbm/" + lat + "/" + model + "/single" + T, "mlups");
+    s["model_mlups_1thread"] = get("lbm/" + lat + "/" + model + "/single" + T1, "mlups");
   }
   for (const std::string model : {"tank2d", "loop3d"}) {
     nlohmann::json& j = out["ib"][model];
@@ -358,6 +375,12 @@ int main(int argc, char** argv) {
     fmt::print("  {:<6} {:>12}      {:8.1f} MLUPS (the model's grid; 1 thread {:.1f})\n", lat,
                j["model_grid"].get<std::string>(), j["model_mlups"].get<double>(),
                j["model_mlups_1thread"].get<double>());
+    const auto& s = j["single"];
+    fmt::print("  {:<6} {:>12}      {:8.1f} MLUPS single precision ({:.0f}% of its bound {:.1f}; 1 thread {:.1f}); "
+               "sweep alone {:.1f} ({:.0f}%); the model's grid {:.1f}\n",
+               lat, j["grid"].get<std::string>(), s["mlups"].get<double>(), 100 * s["fraction_of_bound"].get<double>(),
+               s["bound_mlups"].get<double>(), s["mlups_1thread"].get<double>(), s["sweep_mlups"].get<double>(),
+               100 * s["sweep_fraction_of_bound"].get<double>(), s["model_mlups"].get<double>());
   }
   for (const std::string model : {"tank2d", "loop3d"}) {
     const auto& j = out["ib"][model];

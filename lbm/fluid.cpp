@@ -30,6 +30,14 @@ std::string collision_name(CollisionKind kind) {
   return "?";
 }
 
+Precision precision_from_name(const std::string& name, const std::string& key) {
+  if (name == "double") return Precision::double_;
+  if (name == "single") return Precision::single;
+  throw InputError(key + " = '" + name + "' is unknown; accepted: double, single");
+}
+
+std::string precision_name(Precision precision) { return precision == Precision::single ? "single" : "double"; }
+
 bool compiled_with_fma() {
 #ifdef __FMA__
   return true;
@@ -43,11 +51,77 @@ Fluid<L>::Fluid(const Grid<D>& grid, CollisionParams collision)
     : grid_(grid),
       collision_(collision),
       stride_(padded_stride(grid.storage_size())),
-      f_(Q * stride_, 0.0),
       force_(grid),
       rho_(grid, 1.0),
       u_(grid) {
+  if (collision_.precision == Precision::single) f32_.assign(Q * stride_, 0.0f);
+  else f_.assign(Q * stride_, 0.0);
   initialize_at_rest();
+}
+
+template <class L>
+template <class Body>
+void Fluid<L>::with_storage(Body&& body) {
+  if (collision_.precision == Precision::single) body.template operator()<float>();
+  else body.template operator()<double>();
+}
+
+template <class L>
+template <class S>
+S* Fluid<L>::populations() {
+  if constexpr (std::is_same_v<S, float>) return f32_.data();
+  else return f_.data();
+}
+
+namespace {
+/// Population q of a block (T = double or a vector) stored as S at p: f_q
+/// itself (double storage), or f_q - w_q rounded to float (single storage,
+/// widened back exactly: g + w_q in double has room for every bit of both).
+template <class L, int q, class T, class S>
+inline __attribute__((always_inline)) T load_population(const S* p) {
+  T v = node::load_as<T>(p);
+  if constexpr (std::is_same_v<S, float>) v += L::w[q];
+  return v;
+}
+template <class L, int q, class T, class S>
+inline __attribute__((always_inline)) void store_population(S* p, const T& v) {
+  if constexpr (std::is_same_v<S, float>) node::store_as(p, T(v - L::w[q]));
+  else node::store_as(p, v);
+}
+}  // namespace
+
+template <class L>
+void Fluid<L>::widen_into_double() {
+  if (f_.size() != f32_.size()) f_.assign(f32_.size(), 0.0);  // the padding stays 0
+  const std::size_t n = grid_.storage_size();
+  for (int q = 0; q < Q; ++q) {
+    const std::size_t o = q * stride_;
+    for (std::size_t i = 0; i < n; ++i) f_[o + i] = static_cast<double>(f32_[o + i]) + L::w[q];
+  }
+}
+
+template <class L>
+void Fluid<L>::narrow_from_double() {
+  const std::size_t n = grid_.storage_size();
+  for (int q = 0; q < Q; ++q) {
+    const std::size_t o = q * stride_;
+    for (std::size_t i = 0; i < n; ++i) f32_[o + i] = static_cast<float>(f_[o + i] - L::w[q]);
+  }
+}
+
+template <class L>
+StateArrays Fluid<L>::state() {
+  normalize_layout();
+  if (collision_.precision == Precision::single) widen_into_double();
+  return {{"populations", f_.data(), f_.size()},
+          {"density", rho_.component(0), rho_.size_in_doubles()},
+          {"velocity", u_.component(0), u_.size_in_doubles()}};
+}
+
+template <class L>
+void Fluid<L>::state_restored() {
+  swapped_ = false;
+  if (collision_.precision == Precision::single) narrow_from_double();
 }
 
 template <class L>
@@ -92,7 +166,10 @@ void Fluid<L>::initialize(const ScalarField<D>& rho, const VectorField<D>& u) {
         for (int d = 0; d < D; ++d) v[d] = u.component(d)[idx];
         std::array<double, Q> feq;
         equilibrium<L>(rho.component(0)[idx], v, feq);
-        _Pragma("GCC unroll 19") for (int q = 0; q < Q; ++q) f_[q * stride_ + idx] = feq[q];
+        with_storage([&]<class S>() {
+          S* f = populations<S>();
+          node::unroll<Q>([&](auto q) { store_population<L, q>(f + q * stride_ + idx, feq[q]); });
+        });
       }
   swapped_ = false;
   update_macroscopic();
@@ -168,12 +245,15 @@ void Fluid<L>::collide_stream_reference_with(const C& collision) {
 template <class L>
 void Fluid<L>::collide_stream_reference() {
   normalize_layout();
+  const bool single = collision_.precision == Precision::single;
+  if (single) widen_into_double();
   if (f_next_.size() != f_.size()) f_next_.assign(f_.size(), 0.0);
   switch (collision_.kind) {
     case CollisionKind::bgk: collide_stream_reference_with(BGK{collision_.tau}); break;
     case CollisionKind::trt: collide_stream_reference_with(TRT{collision_.tau, collision_.trt_magic}); break;
     case CollisionKind::regularized: collide_stream_reference_with(Regularized{collision_.tau}); break;
   }
+  if (single) narrow_from_double();
 }
 
 /// x index of the block at i shifted by dx: wrapped for one node (the row's
@@ -191,7 +271,7 @@ template <class L, class T, class In, class Dx>
 inline __attribute__((always_inline)) void load_block(const Grid<L::D>& grid, const In& in, Dx dx,
                                                       const std::array<double*, 3>& force, std::size_t base, int i,
                                                       std::array<T, L::Q>& fq, node::Moments<T>& m) {
-  node::unroll<L::Q>([&](auto q) { __builtin_memcpy(&fq[q], in[q] + x_at<T>(grid, i, dx(q)), sizeof(T)); });
+  node::unroll<L::Q>([&](auto q) { fq[q] = load_population<L, q, T>(in[q] + x_at<T>(grid, i, dx(q))); });
   std::array<T, 3> F{};
   for (int d = 0; d < L::D; ++d) __builtin_memcpy(&F[d], force[d] + base + i, sizeof(T));
   node::moments<L>(fq, F, m);
@@ -209,16 +289,16 @@ inline __attribute__((always_inline)) void load_block(const Grid<L::D>& grid, co
 // flatten: every lattice sum of lbm/node.hpp is inlined, so the compile-time
 // zeros fold away (an out-of-line lambda per sum would keep them as calls).
 template <class L>
-template <bool odd, class C>
+template <bool odd, class S, class C>
 inline __attribute__((always_inline)) void Fluid<L>::aa_row(const C& collision, int row) {
   const Extent<D> e(grid_);
   const int j = row % e.ny, k = row / e.ny;
   const std::size_t base = grid_.index(0, j, k);
   std::array<double*, 3> force{};
   for (int d = 0; d < D; ++d) force[d] = force_.component(d);
-  double* f = f_.data();
+  S* f = populations<S>();
   // Storage index of x = 0 of the row each population is read from and written to.
-  std::array<double*, Q> in{}, out{};
+  std::array<S*, Q> in{}, out{};
   if constexpr (odd) {
     const std::array<std::size_t, Q> dest_row = destination_rows(j, k);
     for (int q = 0; q < Q; ++q) {
@@ -239,17 +319,17 @@ inline __attribute__((always_inline)) void Fluid<L>::aa_row(const C& collision, 
     node::Moments<T> m;
     load_block<L>(grid_, in, dx_in, force, base, i, fq, m);
     collision.template apply<L>(fq, m);
-    node::unroll<Q>([&](auto q) { __builtin_memcpy(out[q] + x_at<T>(grid_, i, dx_out(q)), &fq[q], sizeof(T)); });
+    node::unroll<Q>([&](auto q) { store_population<L, q>(out[q] + x_at<T>(grid_, i, dx_out(q)), fq[q]); });
   });
 }
 
 template <class L>
-template <bool odd, class C>
+template <bool odd, class S, class C>
 __attribute__((flatten)) void Fluid<L>::aa_step_with(const C& collision) {
   const Extent<D> e(grid_);
   const int rows = e.ny * e.nz;
 #pragma omp parallel for schedule(static)
-  for (int row = 0; row < rows; ++row) aa_row<odd>(collision, row);
+  for (int row = 0; row < rows; ++row) aa_row<odd, S>(collision, row);
   swapped_ = !odd;
 }
 
@@ -263,17 +343,17 @@ __attribute__((flatten)) void Fluid<L>::aa_step_with(const C& collision) {
 // sweep only, so the result is update_macroscopic()'s, bit for bit, whatever
 // the thread count.
 template <class L>
-template <bool odd, bool clear_force, class C>
+template <bool odd, bool clear_force, class S, class C>
 __attribute__((flatten)) void Fluid<L>::fused_step_with(const C& collision) {
   const Extent<D> e(grid_);
   const int units = D == 2 ? e.ny : e.nz;
   const int rows_per_unit = D == 2 ? 1 : e.ny;
   // After an even sweep the layout is swapped, after an odd one natural.
   auto sweep = [&](int unit) __attribute__((always_inline)) {
-    for (int r = 0; r < rows_per_unit; ++r) aa_row<odd>(collision, unit * rows_per_unit + r);
+    for (int r = 0; r < rows_per_unit; ++r) aa_row<odd, S>(collision, unit * rows_per_unit + r);
   };
   auto moments = [&](int unit) __attribute__((always_inline)) {
-    for (int r = 0; r < rows_per_unit; ++r) macroscopic_row<!odd, clear_force>(unit * rows_per_unit + r);
+    for (int r = 0; r < rows_per_unit; ++r) macroscopic_row<!odd, clear_force, S>(unit * rows_per_unit + r);
   };
 #pragma omp parallel
   {
@@ -292,38 +372,47 @@ __attribute__((flatten)) void Fluid<L>::fused_step_with(const C& collision) {
 }
 
 template <class L>
-template <class C>
+template <class S, class C>
 void Fluid<L>::step_with(const C& collision, ForceAfter after) {
   const bool clear = after == ForceAfter::clear;
-  if (swapped_) clear ? fused_step_with<true, true>(collision) : fused_step_with<true, false>(collision);
-  else clear ? fused_step_with<false, true>(collision) : fused_step_with<false, false>(collision);
+  if (swapped_) clear ? fused_step_with<true, true, S>(collision) : fused_step_with<true, false, S>(collision);
+  else clear ? fused_step_with<false, true, S>(collision) : fused_step_with<false, false, S>(collision);
 }
 
 template <class L>
 void Fluid<L>::step(ForceAfter after) {
-  switch (collision_.kind) {
-    case CollisionKind::bgk: step_with(node::BGK{collision_.tau}, after); break;
-    case CollisionKind::trt: step_with(node::TRT{collision_.tau, collision_.trt_magic}, after); break;
-    case CollisionKind::regularized: step_with(node::Regularized{collision_.tau}, after); break;
-  }
+  with_storage([&]<class S>() {
+    switch (collision_.kind) {
+      case CollisionKind::bgk: step_with<S>(node::BGK{collision_.tau}, after); break;
+      case CollisionKind::trt: step_with<S>(node::TRT{collision_.tau, collision_.trt_magic}, after); break;
+      case CollisionKind::regularized: step_with<S>(node::Regularized{collision_.tau}, after); break;
+    }
+  });
 }
 
 template <class L>
-template <class C>
+template <class S, class C>
 void Fluid<L>::collide_stream_with(const C& collision) {
-  if (swapped_) aa_step_with<true>(collision);
-  else aa_step_with<false>(collision);
+  if (swapped_) aa_step_with<true, S>(collision);
+  else aa_step_with<false, S>(collision);
 }
 
 template <class L>
 void Fluid<L>::normalize_layout() {
   if (!swapped_) return;
+  with_storage([&]<class S>() { normalize_layout_of<S>(); });
+  swapped_ = false;
+}
+
+template <class L>
+template <class S>
+void Fluid<L>::normalize_layout_of() {
   // Stream the stored post-collision populations: natural f_q(x) is the
   // swapped layout's slot opp(q) at x - c_q, and the reverse, so one swap per
   // pair of opposite populations does it in place.
   const Extent<D> e(grid_);
   const int rows = e.ny * e.nz;
-  double* f = f_.data();
+  S* f = populations<S>();
 #pragma omp parallel for schedule(static)
   for (int row = 0; row < rows; ++row) {
     const int j = row % e.ny, k = row / e.ny;
@@ -332,28 +421,31 @@ void Fluid<L>::normalize_layout() {
     for (int q = 1; q < Q; ++q) {
       const int o = L::opp[q];
       if (o < q) continue;
-      double* a = f + q * stride_ + base;
-      double* b = f + o * stride_ + dest_row[o];  // the row of x - c_q
+      S* a = f + q * stride_ + base;
+      S* b = f + o * stride_ + dest_row[o];  // the row of x - c_q
       for (int i = 0; i < e.nx; ++i) std::swap(a[i], b[grid_.wrap(i - L::c[q][0], 0)]);
     }
   }
-  swapped_ = false;
 }
 
 template <class L>
 void Fluid<L>::collide_stream() {
-  switch (collision_.kind) {
-    case CollisionKind::bgk: collide_stream_with(node::BGK{collision_.tau}); break;
-    case CollisionKind::trt: collide_stream_with(node::TRT{collision_.tau, collision_.trt_magic}); break;
-    case CollisionKind::regularized: collide_stream_with(node::Regularized{collision_.tau}); break;
-  }
+  with_storage([&]<class S>() {
+    switch (collision_.kind) {
+      case CollisionKind::bgk: collide_stream_with<S>(node::BGK{collision_.tau}); break;
+      case CollisionKind::trt: collide_stream_with<S>(node::TRT{collision_.tau, collision_.trt_magic}); break;
+      case CollisionKind::regularized: collide_stream_with<S>(node::Regularized{collision_.tau}); break;
+    }
+  });
 }
 
 template <class L>
 void Fluid<L>::update_macroscopic(ForceAfter after) {
   const bool clear = after == ForceAfter::clear;
-  if (swapped_) clear ? macroscopic_from<true, true>() : macroscopic_from<true, false>();
-  else clear ? macroscopic_from<false, true>() : macroscopic_from<false, false>();
+  with_storage([&]<class S>() {
+    if (swapped_) clear ? macroscopic_from<true, true, S>() : macroscopic_from<true, false, S>();
+    else clear ? macroscopic_from<false, true, S>() : macroscopic_from<false, false, S>();
+  });
 }
 
 // rho and the Guo velocity from the post-streaming populations, read where
@@ -361,12 +453,12 @@ void Fluid<L>::update_macroscopic(ForceAfter after) {
 // (after an even AA step). The sums are the plain ones minus the products
 // with zero, in the same order, so the values are the same to the bit.
 template <class L>
-template <bool swapped, bool clear_force>
+template <bool swapped, bool clear_force, class S>
 inline __attribute__((always_inline)) void Fluid<L>::macroscopic_row(int row) {
   const Extent<D> e(grid_);
   const int j = row % e.ny, k = row / e.ny;
   const std::size_t base = grid_.index(0, j, k);
-  const double* f = f_.data();
+  const S* f = populations<S>();
   std::array<double*, 3> force{};
   std::array<double*, 3> u{};
   for (int d = 0; d < D; ++d) {
@@ -374,7 +466,7 @@ inline __attribute__((always_inline)) void Fluid<L>::macroscopic_row(int row) {
     u[d] = u_.component(d);
   }
   double* rho_out = rho_.component(0);
-  std::array<const double*, Q> in{};
+  std::array<const S*, Q> in{};
   if constexpr (swapped) {
     const std::array<std::size_t, Q> dest_row = destination_rows(j, k);
     for (int q = 0; q < Q; ++q) in[q] = f + L::opp[q] * stride_ + dest_row[L::opp[q]];
@@ -396,12 +488,12 @@ inline __attribute__((always_inline)) void Fluid<L>::macroscopic_row(int row) {
 }
 
 template <class L>
-template <bool swapped, bool clear_force>
+template <bool swapped, bool clear_force, class S>
 __attribute__((flatten)) void Fluid<L>::macroscopic_from() {
   const Extent<D> e(grid_);
   const int rows = e.ny * e.nz;
 #pragma omp parallel for schedule(static)
-  for (int row = 0; row < rows; ++row) macroscopic_row<swapped, clear_force>(row);
+  for (int row = 0; row < rows; ++row) macroscopic_row<swapped, clear_force, S>(row);
 }
 
 template <class L>

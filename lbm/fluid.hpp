@@ -29,10 +29,20 @@ enum class CollisionKind { bgk, trt, regularized };
 CollisionKind collision_from_name(const std::string& name, const std::string& key = "lbm.collision");
 std::string collision_name(CollisionKind kind);
 
+/// How the populations are stored. The arithmetic of a step is double either
+/// way; single storage halves the memory and its traffic. Single stores each
+/// population as its deviation f_q - w_q from the rest state (rho = 1, u = 0),
+/// in float, so the rounding is relative to the deviation, not to w_q
+/// (Skordos 1993; Lehmann et al. 2022): docs/performance.md measures it.
+enum class Precision { double_, single };
+Precision precision_from_name(const std::string& name, const std::string& key = "lbm.precision");
+std::string precision_name(Precision precision);
+
 struct CollisionParams {
   CollisionKind kind = CollisionKind::regularized;
   double tau = 1.0;
   double trt_magic = 3.0 / 16.0;
+  Precision precision = Precision::double_;  // of the stored populations
 };
 
 /// Whether the build targets a CPU with fused multiply-adds (VPUMP_NATIVE on an
@@ -65,7 +75,9 @@ class Fluid {
   /// a second population array: the test oracle. For BGK and TRT both give the
   /// same bits, up to the sign of zeros (the kernels are compiled without FMA
   /// contraction); the fast regularised collision is an equivalent rewriting
-  /// and agrees to rounding.
+  /// and agrees to rounding. With single storage the plain kernel runs on the
+  /// populations widened to double and rounds its result to single storage,
+  /// which is what the fast kernel does node by node: the same bits again.
   void collide_stream_reference();
   /// Puts the populations in the natural layout (a no-op when they are).
   void normalize_layout();
@@ -91,29 +103,41 @@ class Fluid {
   /// What the next step reads: the populations, and the density and Guo
   /// velocity of the last step (the IB interpolates that velocity first).
   /// The force field is refilled before every step and is not state.
-  /// The populations are returned in the natural layout.
-  StateArrays state() {
-    normalize_layout();
-    return {{"populations", f_.data(), f_.size()},
-            {"density", rho_.component(0), rho_.size_in_doubles()},
-            {"velocity", u_.component(0), u_.size_in_doubles()}};
-  }
+  /// The populations are returned in the natural layout, and as doubles:
+  /// with single storage, a double copy (f_q itself, exact), which
+  /// state_restored() takes back after a restart wrote into it.
+  StateArrays state();
+  /// After a restart overwrote the arrays of state(): takes them in (a no-op
+  /// for double storage, whose arrays are the live ones). Exact both ways.
+  void state_restored();
+  [[nodiscard]] Precision precision() const { return collision_.precision; }
 
  private:
-  template <class C>
+  /// body.template operator()<S>() with S the storage type of the populations.
+  template <class Body>
+  void with_storage(Body&& body);
+  /// The population array of storage type S (f_ or f32_).
+  template <class S>
+  S* populations();
+  template <class S, class C>
   void collide_stream_with(const C& collision);
-  template <bool odd, class C>
+  template <bool odd, class S, class C>
   void aa_step_with(const C& collision);
-  template <bool odd, class C>
+  template <bool odd, class S, class C>
   void aa_row(const C& collision, int row);
-  template <bool odd, bool clear_force, class C>
+  template <bool odd, bool clear_force, class S, class C>
   void fused_step_with(const C& collision);
-  template <class C>
+  template <class S, class C>
   void step_with(const C& collision, ForceAfter after);
-  template <bool swapped, bool clear_force>
+  template <bool swapped, bool clear_force, class S>
   void macroscopic_row(int row);
-  template <bool swapped, bool clear_force>
+  template <bool swapped, bool clear_force, class S>
   void macroscopic_from();
+  template <class S>
+  void normalize_layout_of();
+  /// Single storage: f_ = the stored populations widened (f_q = g_q + w_q), and back.
+  void widen_into_double();
+  void narrow_from_double();
   template <class C>
   void collide_stream_reference_with(const C& collision);
   /// The Q population arrays of f_ (the plain kernel's source) and f_next_ (its destination).
@@ -123,9 +147,12 @@ class Fluid {
 
   Grid<D> grid_;
   CollisionParams collision_;
-  // The Q populations in one allocation, population q at q * stride_.
+  // The Q populations in one allocation, population q at q * stride_: f_
+  // (double storage) or f32_ (single, f_q - w_q). With single storage f_ is
+  // allocated only for state() and the plain kernel.
   std::size_t stride_ = 0;
   std::vector<double> f_;
+  std::vector<float> f32_;
   std::vector<double> f_next_;  // the plain kernel's destination, allocated on its first use
   bool swapped_ = false;        // the AA layout of f_ (see the top of this file)
   VectorField<D> force_;

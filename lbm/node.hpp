@@ -41,6 +41,52 @@ struct VecOf<8> {
 template <int W>
 using VecW = typename VecOf<W>::type;
 static_assert(sizeof(VecW<4>) == 4 * sizeof(double) && sizeof(VecW<8>) == 8 * sizeof(double));
+/// The same W lanes in float: single-precision storage of populations.
+template <int W>
+struct FloatVecOf;
+template <>
+struct FloatVecOf<4> {
+  using type = float __attribute__((vector_size(4 * sizeof(float))));
+};
+template <>
+struct FloatVecOf<8> {
+  using type = float __attribute__((vector_size(8 * sizeof(float))));
+};
+template <int W>
+using FloatVecW = typename FloatVecOf<W>::type;
+static_assert(sizeof(FloatVecW<4>) == 4 * sizeof(float) && sizeof(FloatVecW<8>) == 8 * sizeof(float));
+
+/// Lanes of T: 1 for double, W for VecW<W>.
+template <class T>
+inline constexpr int kLanes = static_cast<int>(sizeof(T) / sizeof(double));
+
+/// Loads a block of kLanes<T> stored values of type S (double or float) as T.
+template <class T, class S>
+inline __attribute__((always_inline)) T load_as(const S* p) {
+  if constexpr (sizeof(S) == sizeof(double) || kLanes<T> == 1) {
+    if constexpr (kLanes<T> == 1) return static_cast<T>(*p);
+    T v;
+    __builtin_memcpy(&v, p, sizeof(T));
+    return v;
+  } else {
+    FloatVecW<kLanes<T>> v;
+    __builtin_memcpy(&v, p, sizeof(v));
+    return __builtin_convertvector(v, T);
+  }
+}
+
+/// Stores a block T as kLanes<T> values of type S (rounded to nearest for float).
+template <class T, class S>
+inline __attribute__((always_inline)) void store_as(S* p, const T& v) {
+  if constexpr (kLanes<T> == 1) {
+    *p = static_cast<S>(v);
+  } else if constexpr (sizeof(S) == sizeof(double)) {
+    __builtin_memcpy(p, &v, sizeof(T));
+  } else {
+    const FloatVecW<kLanes<T>> narrow = __builtin_convertvector(v, FloatVecW<kLanes<T>>);
+    __builtin_memcpy(p, &narrow, sizeof(narrow));
+  }
+}
 /// The widest block of a lattice's sweep. Measured on the project's AVX-512
 /// machine (docs/performance.md): 8 lanes help D2Q9 on one and two threads;
 /// for D3Q19 they spill (19 populations and their equilibria in 32 vector

@@ -3,7 +3,8 @@
 
 Usage: test_restart.py VPUMP_LBM VPUMP_SPECTRAL TANK2D_INI LOOP3D_INI SCRATCH
 
-For each solver on tank2d, and the LBM on loop3d: an uninterrupted run, and
+For each solver on tank2d, and the LBM on loop3d (and on tank2d with
+single-precision populations): an uninterrupted run, and
 the same run killed with SIGKILL (and once stopped with SIGTERM, which writes
 a checkpoint itself) at random moments after a checkpoint exists, each time
 restarted with --restart RUN/checkpoint.h5 until it completes. Asserted:
@@ -82,6 +83,9 @@ cases = [
     ("lbm_tank2d", lbm, tank, TANK, [signal.SIGKILL, signal.SIGTERM, signal.SIGKILL]),
     ("spectral_tank2d", spectral, tank, TANK, [signal.SIGKILL, signal.SIGKILL]),
     ("lbm_loop3d", lbm, loop, LOOP, [signal.SIGKILL]),
+    # single-precision populations: the checkpoint holds them widened to double, exactly
+    ("lbm_tank2d_single", lbm, tank, TANK[:2] + ["--set", "time.t_end=2"] + TANK[4:] + ["--set", "lbm.precision=single"],
+     [signal.SIGKILL]),
 ]
 for name, exe, ini, sets, stops in cases:
     ref, cut = fresh(name + "_ref"), fresh(name + "_cut")

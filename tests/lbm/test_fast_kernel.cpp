@@ -53,9 +53,10 @@ void prepare(Fluid<L>& fluid, const Grid<L::D>& g) {
 }
 
 template <class L>
-void expect_same_as_reference(const Grid<L::D>& g, CollisionKind kind, int steps) {
+void expect_same_as_reference(const Grid<L::D>& g, CollisionKind kind, int steps,
+                              Precision precision = Precision::double_) {
   constexpr int D = L::D;
-  const CollisionParams params{kind, 0.53, 3.0 / 16};
+  const CollisionParams params{kind, 0.53, 3.0 / 16, precision};
   Fluid<L> fast(g, params), plain(g, params);
   prepare(fast, g);
   prepare(plain, g);
@@ -65,7 +66,12 @@ void expect_same_as_reference(const Grid<L::D>& g, CollisionKind kind, int steps
     plain.collide_stream_reference();
     plain.update_macroscopic();
   }
-  const double tolerance = kind == CollisionKind::regularized ? 1e-12 : 0.0;
+  // Single storage: the plain kernel runs on the widened populations and its
+  // result is rounded to storage as the fast kernel's is, so BGK and TRT
+  // agree exactly again; the regularised rewriting's 1e-16 differences can
+  // flip the rounding of a stored deviation (about 1e-10 of rho).
+  const bool single = precision == Precision::single;
+  const double tolerance = kind == CollisionKind::regularized ? (single ? 1e-8 : 1e-12) : 0.0;
   std::size_t differ = 0, nonzero = 0;
   double worst = 0.0;
   auto compare = [&](double a, double b) {
@@ -84,8 +90,8 @@ void expect_same_as_reference(const Grid<L::D>& g, CollisionKind kind, int steps
   EXPECT_FALSE(fast.swapped_layout());
   ASSERT_EQ(a[0].size, b[0].size);
   for (std::size_t n = 0; n < a[0].size; ++n) compare(a[0].data[n], b[0].data[n]);
-  EXPECT_EQ(differ, 0u) << collision_name(kind) << ", " << steps << " steps: max |difference| " << worst
-                        << ", allowed " << tolerance;
+  EXPECT_EQ(differ, 0u) << collision_name(kind) << ", " << precision_name(precision) << ", " << steps
+                        << " steps: max |difference| " << worst << ", allowed " << tolerance;
   char worst_text[32];
   std::snprintf(worst_text, sizeof worst_text, "%.3g", worst);
   ::testing::Test::RecordProperty("max_difference", worst_text);
@@ -106,6 +112,16 @@ TEST_P(FastKernel, MatchesTheReferenceKernelD3Q19) {
   g.cells = {11, 7, 6};
   expect_same_as_reference<D3Q19>(g, GetParam(), 40);
   expect_same_as_reference<D3Q19>(g, GetParam(), 41);
+}
+
+TEST_P(FastKernel, MatchesTheReferenceKernelInSinglePrecision) {
+  Grid<2> g2;
+  g2.cells = {19, 13};
+  expect_same_as_reference<D2Q9>(g2, GetParam(), 40, Precision::single);
+  expect_same_as_reference<D2Q9>(g2, GetParam(), 41, Precision::single);
+  Grid<3> g3;
+  g3.cells = {11, 7, 6};
+  expect_same_as_reference<D3Q19>(g3, GetParam(), 41, Precision::single);
 }
 
 // The layout change alone. Two steps in a row (even, then odd: the odd step
@@ -176,11 +192,12 @@ TEST(FastKernel, ClearingTheForceInTheSweepIsASeparateClear) {
 // The fused step (sweep and moments in one pass, the moments lagging a unit
 // behind) against the two sweeps one after the other, on 1 and 2 threads,
 // after even and odd step counts, with slabs of 1, 2 and more units per
-// thread (the first and last unit of a slab wait for the barrier).
+// thread (the first and last unit of a slab wait for the barrier); with
+// double and with single-precision populations.
 template <class L>
-void expect_fused_equals_separate(const Grid<L::D>& g) {
+void expect_fused_equals_separate(const Grid<L::D>& g, Precision precision) {
   constexpr int D = L::D;
-  const CollisionParams params{CollisionKind::regularized, 0.53, 3.0 / 16};
+  const CollisionParams params{CollisionKind::regularized, 0.53, 3.0 / 16, precision};
   for (int threads : {1, 2}) {
     omp_set_num_threads(threads);
     Fluid<L> fused(g, params), separate(g, params);
@@ -203,15 +220,17 @@ void expect_fused_equals_separate(const Grid<L::D>& g) {
 }
 
 TEST(FastKernel, FusedStepEqualsTheTwoSweeps) {
-  for (int ny : {2, 3, 4, 9}) {
-    Grid<2> g;
-    g.cells = {13, ny};
-    expect_fused_equals_separate<D2Q9>(g);
-  }
-  for (int nz : {2, 3, 5}) {
-    Grid<3> g;
-    g.cells = {7, 4, nz};
-    expect_fused_equals_separate<D3Q19>(g);
+  for (Precision precision : {Precision::double_, Precision::single}) {
+    for (int ny : {2, 3, 4, 9}) {
+      Grid<2> g;
+      g.cells = {13, ny};
+      expect_fused_equals_separate<D2Q9>(g, precision);
+    }
+    for (int nz : {2, 3, 5}) {
+      Grid<3> g;
+      g.cells = {7, 4, nz};
+      expect_fused_equals_separate<D3Q19>(g, precision);
+    }
   }
 }
 

@@ -19,14 +19,14 @@ namespace {
 constexpr double pi = std::numbers::pi;
 
 /// Relative L2 error of the steady Kolmogorov flow on an N-high grid.
-double kolmogorov_error(CollisionKind kind, int N) {
+double kolmogorov_error(CollisionKind kind, int N, Precision precision = Precision::double_) {
   Grid<2> g;
   g.cells = {4, N};
   const double tau = 0.8, nu = (tau - 0.5) / 3;
   const double k = 2 * pi / N;
   const double umax = 0.02 * 16.0 / N;  // diffusive scaling
   const double F0 = umax * nu * k * k;
-  Fluid<D2Q9> fluid(g, {kind, tau, 3.0 / 16});
+  Fluid<D2Q9> fluid(g, {kind, tau, 3.0 / 16, precision});
   for (int j = 0; j < N; ++j)
     for (int i = 0; i < 4; ++i) fluid.force().component(0)[g.index(i, j)] = F0 * std::sin(k * j);
   const long steps = std::lround(30.0 / (nu * k * k));  // 30 viscous e-folds from rest
@@ -42,7 +42,8 @@ double kolmogorov_error(CollisionKind kind, int N) {
 }
 
 /// Relative L2 velocity error of the decaying Taylor-Green vortex at one e-fold of decay.
-double taylor_green_error(CollisionKind kind, int N, double* mass_drift = nullptr) {
+double taylor_green_error(CollisionKind kind, int N, double* mass_drift = nullptr,
+                          Precision precision = Precision::double_) {
   Grid<2> g;
   g.cells = {N, N};
   const double tau = 0.8, nu = (tau - 0.5) / 3;
@@ -64,7 +65,7 @@ double taylor_green_error(CollisionKind kind, int N, double* mass_drift = nullpt
       u.component(0)[g.index(i, j)] = ux;
       u.component(1)[g.index(i, j)] = uy;
     }
-  Fluid<D2Q9> fluid(g, {kind, tau, 3.0 / 16});
+  Fluid<D2Q9> fluid(g, {kind, tau, 3.0 / 16, precision});
   fluid.initialize(rho, u);
   const double m0 = fluid.total_mass();
   const long steps = std::lround(1.0 / (2 * nu * k * k));
@@ -113,6 +114,38 @@ TEST_P(CollisionTest, TaylorGreenDecayConvergesAtSecondOrder) {
 INSTANTIATE_TEST_SUITE_P(AllCollisions, CollisionTest,
                          ::testing::Values(CollisionKind::bgk, CollisionKind::trt, CollisionKind::regularized),
                          [](const auto& info) { return collision_name(info.param); });
+
+// Single-precision storage of the populations (f_q - w_q in float, the
+// arithmetic in double): the same orders of convergence, and errors that
+// differ from double storage's by far less than the discretisation error,
+// on the finest grid too (where the storage rounding matters most). Storage
+// rounds each population to 24 bits of its deviation, so mass is conserved
+// to that rounding only, not to double rounding. The decaying Taylor-Green
+// vortex agrees with double to 1e-4 of its error. The steady Kolmogorov flow
+// agrees less well (2% of its error at N = 64): near its steady state the
+// change per step falls below half a float ulp of the populations, so they
+// stop at about ulp / (relaxation rate per step), ~1e-7 in u against 5e-3,
+// the known stagnation of low-precision storage on slow viscous approaches.
+TEST(SinglePrecision, ConvergesAtSecondOrderAndMatchesDouble) {
+  for (CollisionKind kind : {CollisionKind::bgk, CollisionKind::regularized}) {
+    double drift = 1.0, drift_double = 1.0;
+    const double s16 = taylor_green_error(kind, 16, nullptr, Precision::single),
+                 s32 = taylor_green_error(kind, 32, nullptr, Precision::single),
+                 s64 = taylor_green_error(kind, 64, &drift, Precision::single);
+    const double d64 = taylor_green_error(kind, 64, &drift_double);
+    const double k32 = kolmogorov_error(kind, 32, Precision::single), k64 = kolmogorov_error(kind, 64, Precision::single);
+    const double kd64 = kolmogorov_error(kind, 64);
+    std::printf("single %s: Taylor-Green %.4e %.4e %.4e (double %.4e at 64), mass drift %.1e (double %.1e); "
+                "Kolmogorov %.4e %.4e (double %.4e at 64)\n",
+                collision_name(kind).c_str(), s16, s32, s64, d64, drift, drift_double, k32, k64, kd64);
+    EXPECT_GT(order(s16, s32), 1.8) << collision_name(kind);
+    EXPECT_GT(order(s32, s64), 1.8) << collision_name(kind);
+    EXPECT_GT(order(k32, k64), 1.8) << collision_name(kind);
+    EXPECT_LT(std::abs(s64 - d64), 1e-3 * d64) << collision_name(kind);
+    EXPECT_LT(std::abs(k64 - kd64), 0.05 * kd64) << collision_name(kind);
+    EXPECT_LT(drift, 1e-8) << collision_name(kind);
+  }
+}
 
 TEST(Fluid, ThreadCountDoesNotChangeTheBits) {
   Grid<2> g;

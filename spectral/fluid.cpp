@@ -327,10 +327,15 @@ void Fluid<D>::advance(const VectorField<D>& advecting, const VectorField<D>& fo
     pressure_valid_ = false;
     phi_scale_ = rho_ / dt_stage;
   }
-  if (crank_nicolson)
-    for (int a = 0; a < D; ++a) u_hat_[a] = rhat[a];
-  // rhat is not needed after this, so c2r may overwrite it (no scratch copy).
-  inverse(rhat.data(), out, /*keep_input=*/false);
+  if (crank_nicolson) {
+    // The spectra become u_hat_ (a swap, not a serial copy); c2r then works on
+    // the per-thread copies that inverse() makes in its parallel loop.
+    for (int a = 0; a < D; ++a) std::swap(u_hat_[a], rhat[a]);
+    inverse(u_hat_.data(), out, /*keep_input=*/true);
+  } else {
+    // rhat is not needed after this, so c2r may overwrite it (no scratch copy).
+    inverse(rhat.data(), out, /*keep_input=*/false);
+  }
 }
 
 template <int D>

@@ -15,7 +15,10 @@
 //                  <kernel> = sweep: the fast kernel's in-place stream-collide
 //                  sweep alone, the part the in-place bound is about; and
 //                  single, single_sweep: the same with single-precision
-//                  populations, whose bound is twice the double one.
+//                  populations, whose bound is twice the double one; and
+//                  the sweep on a grid that fits in the last-level cache
+//                  (d2q9 256x128, d3q19 64x32x16), the node code's in-core
+//                  ceiling.
 //  - ib/<model>:   stencil update, spreading and interpolation on the model's
 //                  own structure and grid, ns per marker.
 //  - spectral/<model>: one midpoint step against the 4 D FFTs it performs.
@@ -272,6 +275,12 @@ int main(int argc, char** argv) {
     reg(std::string("lbm/d3q19/32x128x64/") + k,
         [=](benchmark::State& s) { lbm_step<lbm::D3Q19>(s, grid3(32, 128, 64, h3), kind, precision); });
   }
+  // The sweep on grids that fit in the last-level cache: what the node code
+  // reaches when memory is not the limit (its in-core ceiling).
+  reg("lbm/d2q9/256x128/sweep",
+      [=](benchmark::State& s) { lbm_step<lbm::D2Q9>(s, grid2(256, 128, h2), LbmCase::sweep, Precision::double_); });
+  reg("lbm/d3q19/64x32x16/sweep",
+      [=](benchmark::State& s) { lbm_step<lbm::D3Q19>(s, grid3(64, 32, 16, h3), LbmCase::sweep, Precision::double_); });
   const char* part[] = {"stencils", "spread", "interpolate"};
   for (int p = 0; p < 3; ++p) {
     reg(std::string("ib/tank2d/") + part[p], [=](benchmark::State& s) { ib<2>(s, tank2d_case, p); });
@@ -301,8 +310,9 @@ int main(int argc, char** argv) {
   out["stream_triad_gbs"] = get("triad" + T, "gbs");
   out["stream_triad_gbs_1thread"] = get("triad" + T1, "gbs");
   const std::string big2 = quick ? "512x128" : "4096x2048", big3 = quick ? "32x128x64" : "256x128x128";
-  for (const auto& [lat, q, big, model] : {std::tuple{std::string("d2q9"), 9, big2, std::string("512x128")},
-                                          std::tuple{std::string("d3q19"), 19, big3, std::string("32x128x64")}}) {
+  for (const auto& [lat, q, big, model, small] :
+       {std::tuple{std::string("d2q9"), 9, big2, std::string("512x128"), std::string("256x128")},
+        std::tuple{std::string("d3q19"), 19, big3, std::string("32x128x64"), std::string("64x32x16")}}) {
     nlohmann::json& j = out[lat];
     const double bw = get("update/" + std::to_string(q) + T, "gbs");
     j["update_gbs"] = bw;
@@ -319,6 +329,9 @@ int main(int argc, char** argv) {
     j["sweep_mlups"] = get("lbm/" + lat + "/" + big + "/sweep" + T, "mlups");
     j["sweep_mlups_1thread"] = get("lbm/" + lat + "/" + big + "/sweep" + T1, "mlups");
     j["sweep_fraction_of_bound"] = j["sweep_mlups"].get<double>() / j["bound_mlups"].get<double>();
+    j["in_cache_grid"] = small;
+    j["in_cache_sweep_mlups"] = get("lbm/" + lat + "/" + small + "/sweep" + T, "mlups");
+    j["in_cache_sweep_mlups_1thread"] = get("lbm/" + lat + "/" + small + "/sweep" + T1, "mlups");
     // Single-precision populations: half the bytes, twice the bound.
     nlohmann::json& s = j["single"];
     s["bound_mlups"] = 2.0 * j["bound_mlups"].get<double>();
@@ -372,6 +385,9 @@ int main(int argc, char** argv) {
     fmt::print("  {:<6} {:>12}      {:8.1f} MLUPS the stream-collide sweep alone ({:.0f}% of the bound; 1 thread {:.1f})\n",
                lat, j["grid"].get<std::string>(), j["sweep_mlups"].get<double>(),
                100 * j["sweep_fraction_of_bound"].get<double>(), j["sweep_mlups_1thread"].get<double>());
+    fmt::print("  {:<6} {:>12}      {:8.1f} MLUPS the sweep in cache (1 thread {:.1f}): the node code's ceiling\n", lat,
+               j["in_cache_grid"].get<std::string>(), j["in_cache_sweep_mlups"].get<double>(),
+               j["in_cache_sweep_mlups_1thread"].get<double>());
     fmt::print("  {:<6} {:>12}      {:8.1f} MLUPS (the model's grid; 1 thread {:.1f})\n", lat,
                j["model_grid"].get<std::string>(), j["model_mlups"].get<double>(),
                j["model_mlups_1thread"].get<double>());

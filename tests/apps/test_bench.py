@@ -2,7 +2,8 @@
 """vpump_bench --quick --json: the interface keys are present and physically sensible.
 
 Asserted: every key of spec/interface.md is there and finite and positive; the
-in-place bound is the update bandwidth over 2 Q 8 B; every kernel, IB and
+in-place bound is the update bandwidth over 2 Q 8 B (twice that for single
+precision populations); every kernel (double, single, in cache), IB and
 spectral figure is measured (finite, positive); the IB cases use the models'
 own structures. No speed is asserted: speeds belong in docs/performance.md.
 --quick is a smoke test of the tool, not a measurement.
@@ -25,8 +26,14 @@ for path in ["stream_triad_gbs", "d2q9.mlups", "d2q9.bound_mlups", "d3q19.mlups"
 for lat, q in (("d2q9", 9), ("d3q19", 19)):
     b = j[lat]
     assert abs(b["bound_mlups"] - b["update_gbs"] * 1e3 / (2 * q * 8)) < 1e-9 * b["bound_mlups"], b
-    for key in ("mlups", "mlups_1thread", "plain_mlups", "model_mlups", "model_mlups_1thread"):
+    for key in ("mlups", "mlups_1thread", "plain_mlups", "model_mlups", "model_mlups_1thread", "sweep_mlups",
+                "in_cache_sweep_mlups", "in_cache_sweep_mlups_1thread"):
         assert math.isfinite(b[key]) and b[key] > 0, (lat, key, b)
+    # single-precision populations: half the bytes, so twice the double bound
+    s = b["single"]
+    assert abs(s["bound_mlups"] - 2 * b["bound_mlups"]) < 1e-9 * s["bound_mlups"], s
+    for key in ("mlups", "mlups_1thread", "sweep_mlups", "model_mlups"):
+        assert math.isfinite(s[key]) and s[key] > 0, (lat, "single", key, s)
 for model in ("tank2d", "loop3d"):
     for key in ("step_ms", "ffts_ms", "step_over_ffts", "step_ms_1thread", "ffts_ms_1thread", "step_over_ffts_1thread"):
         v = j["spectral"][model][key]

@@ -104,7 +104,8 @@ class Fluid {
   /// velocity of the last step (the IB interpolates that velocity first).
   /// The force field is refilled before every step and is not state.
   /// The populations are returned in the natural layout, and as doubles:
-  /// with single storage, a double copy (f_q itself, exact), which
+  /// with single storage, a double copy (f_q itself, exact; allocated by the
+  /// first call, so a run that checkpoints holds both), which
   /// state_restored() takes back after a restart wrote into it.
   StateArrays state();
   /// After a restart overwrote the arrays of state(): takes them in (a no-op

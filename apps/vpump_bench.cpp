@@ -319,30 +319,31 @@ int main(int argc, char** argv) {
     j["bound_mlups"] = bw * 1e9 / (2.0 * q * 8.0) / 1e6;                 // in place: read + write each population
     j["two_grid_bound_mlups"] = bw * 1e9 / (3.0 * q * 8.0) / 1e6;        // plus the write-allocate of a second grid
     j["grid"] = big;
-    j["mlups"] = get("lbm/" + lat + "/" + big + "/fast" + T, "mlups");
-    j["mlups_1thread"] = get("lbm/" + lat + "/" + big + "/fast" + T1, "mlups");
-    j["plain_mlups"] = get("lbm/" + lat + "/" + big + "/plain" + T, "mlups");
     j["model_grid"] = model;
-    j["model_mlups"] = get("lbm/" + lat + "/" + model + "/fast" + T, "mlups");
-    j["model_mlups_1thread"] = get("lbm/" + lat + "/" + model + "/fast" + T1, "mlups");
-    j["fraction_of_bound"] = j["mlups"].get<double>() / j["bound_mlups"].get<double>();
-    j["sweep_mlups"] = get("lbm/" + lat + "/" + big + "/sweep" + T, "mlups");
-    j["sweep_mlups_1thread"] = get("lbm/" + lat + "/" + big + "/sweep" + T1, "mlups");
-    j["sweep_fraction_of_bound"] = j["sweep_mlups"].get<double>() / j["bound_mlups"].get<double>();
+    j["plain_mlups"] = get("lbm/" + lat + "/" + big + "/plain" + T, "mlups");
+    // The whole step and the sweep alone out of cache, and the whole step on
+    // the model's grid, for one storage: its benchmark names and its bound.
+    auto storage_figures = [&](nlohmann::json& o, const std::string& step, const std::string& sweep, double bound) {
+      auto rate = [&](const std::string& grid, const std::string& kernel, const std::string& at) {
+        return get("lbm/" + lat + "/" + grid + "/" + kernel + at, "mlups");
+      };
+      o["mlups"] = rate(big, step, T);
+      o["mlups_1thread"] = rate(big, step, T1);
+      o["fraction_of_bound"] = o["mlups"].get<double>() / bound;
+      o["sweep_mlups"] = rate(big, sweep, T);
+      o["sweep_mlups_1thread"] = rate(big, sweep, T1);
+      o["sweep_fraction_of_bound"] = o["sweep_mlups"].get<double>() / bound;
+      o["model_mlups"] = rate(model, step, T);
+      o["model_mlups_1thread"] = rate(model, step, T1);
+    };
+    storage_figures(j, "fast", "sweep", j["bound_mlups"].get<double>());
     j["in_cache_grid"] = small;
     j["in_cache_sweep_mlups"] = get("lbm/" + lat + "/" + small + "/sweep" + T, "mlups");
     j["in_cache_sweep_mlups_1thread"] = get("lbm/" + lat + "/" + small + "/sweep" + T1, "mlups");
     // Single-precision populations: half the bytes, twice the bound.
     nlohmann::json& s = j["single"];
     s["bound_mlups"] = 2.0 * j["bound_mlups"].get<double>();
-    s["mlups"] = get("lbm/" + lat + "/" + big + "/single" + T, "mlups");
-    s["mlups_1thread"] = get("lbm/" + lat + "/" + big + "/single" + T1, "mlups");
-    s["fraction_of_bound"] = s["mlups"].get<double>() / s["bound_mlups"].get<double>();
-    s["sweep_mlups"] = get("lbm/" + lat + "/" + big + "/single_sweep" + T, "mlups");
-    s["sweep_mlups_1thread"] = get("lbm/" + lat + "/" + big + "/single_sweep" + T1, "mlups");
-    s["sweep_fraction_of_bound"] = s["sweep_mlups"].get<double>() / s["bound_mlups"].get<double>();
-    s["model_mlups"] = get("lbm/" + lat + "/" + model + "/single" + T, "mlups");
-    s["model_mlups_1thread"] = get("lbm/" + lat + "/" + model + "/single" + T1, "mlups");
+    storage_figures(s, "single", "single_sweep", s["bound_mlups"].get<double>());
   }
   for (const std::string model : {"tank2d", "loop3d"}) {
     nlohmann::json& j = out["ib"][model];

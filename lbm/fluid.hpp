@@ -111,7 +111,6 @@ class Fluid {
   /// After a restart overwrote the arrays of state(): takes them in (a no-op
   /// for double storage, whose arrays are the live ones). Exact both ways.
   void state_restored();
-  [[nodiscard]] Precision precision() const { return collision_.precision; }
 
  private:
   /// body.template operator()<S>() with S the storage type of the populations.

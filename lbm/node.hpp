@@ -63,8 +63,9 @@ inline constexpr int kLanes = static_cast<int>(sizeof(T) / sizeof(double));
 /// Loads a block of kLanes<T> stored values of type S (double or float) as T.
 template <class T, class S>
 inline __attribute__((always_inline)) T load_as(const S* p) {
-  if constexpr (sizeof(S) == sizeof(double) || kLanes<T> == 1) {
-    if constexpr (kLanes<T> == 1) return static_cast<T>(*p);
+  if constexpr (kLanes<T> == 1) {
+    return static_cast<T>(*p);
+  } else if constexpr (sizeof(S) == sizeof(double)) {
     T v;
     __builtin_memcpy(&v, p, sizeof(T));
     return v;

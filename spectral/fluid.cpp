@@ -4,6 +4,7 @@
 #include <fftw3.h>
 
 #include <cmath>
+#include <omp.h>
 #include <fmt/format.h>
 #include <numbers>
 #include <stdexcept>
@@ -35,6 +36,154 @@ struct Lattice {
     return index(p[0], p[1], p[2]);
   }
 };
+
+// advection_reference's arithmetic, term by term and in the same order, with
+// the neighbours found per row instead of per access: the row bases of the
+// shifted rows once per row, the x wrap only at a row's two end nodes, and
+// the interior of a row a unit-stride loop the compiler vectorises.
+
+/// A row shifted by (sx, sy, sz): its base index and the x shift.
+struct RowShift {
+  std::size_t row;
+  int sx;
+  [[nodiscard]] std::ptrdiff_t offset() const { return static_cast<std::ptrdiff_t>(row) + sx; }
+};
+
+template <int D>
+RowShift row_shift(const Lattice<D>& L, int j, int k, const std::array<int, 3>& s) {
+  return {L.index(0, Lattice<D>::wrap(j + s[1], L.n[1]), Lattice<D>::wrap(k + s[2], L.n[2])), s[0]};
+}
+
+inline std::array<int, 3> unit(int d, int sign) {
+  std::array<int, 3> e{0, 0, 0};
+  e[d] = sign;
+  return e;
+}
+
+/// Node i + sx of the row, wrapped in x.
+inline std::size_t at(const RowShift& s, int i, int nx) {
+  return s.row + static_cast<std::size_t>(Lattice<3>::wrap(i + s.sx, nx));
+}
+
+/// Rows [r0, r1) of u_b (src) averaged to the a-faces: the mean of the four u_b around a face.
+template <int D>
+void average_rows(const Lattice<D>& L, const double* src, int a, int b, double* avg, int r0, int r1) {
+  const int nx = L.n[0];
+  std::array<int, 3> both = unit(a, -1);
+  both[b] += 1;
+  for (int row = r0; row < r1; ++row) {
+    const int j = row % L.n[1], k = row / L.n[1];
+    const RowShift s0 = row_shift(L, j, k, {0, 0, 0}), s1 = row_shift(L, j, k, unit(a, -1)),
+                   s2 = row_shift(L, j, k, unit(b, +1)), s3 = row_shift(L, j, k, both);
+    double* out_row = avg + s0.row;
+    auto edge = [&](int i) {
+      out_row[i] = 0.25 * (src[at(s0, i, nx)] + src[at(s1, i, nx)] + src[at(s2, i, nx)] + src[at(s3, i, nx)]);
+    };
+    edge(0);
+    // Offsets, not pointers: src + row - 1 may lie before the array.
+    const std::ptrdiff_t o0 = s0.offset(), o1 = s1.offset(), o2 = s2.offset(), o3 = s3.offset();
+#pragma omp simd
+    for (int i = 1; i < nx - 1; ++i) out_row[i] = 0.25 * (src[o0 + i] + src[o1 + i] + src[o2 + i] + src[o3 + i]);
+    if (nx > 1) edge(nx - 1);
+  }
+}
+
+/// Rows [r0, r1) of N_a = 1/2 sum_b [ ub (d_b u_a) + d_b (ub u_a) ], ub[b] the
+/// averaged u_b (ub[a] = u_a), d_b the central difference (inv2h = 1 / 2h).
+template <int D>
+void advect_rows(const Lattice<D>& L, double inv2h, const double* ua, const std::array<const double*, D>& ub,
+                 double* na, int r0, int r1) {
+  const int nx = L.n[0];
+  for (int row = r0; row < r1; ++row) {
+    const int j = row % L.n[1], k = row / L.n[1];
+    const RowShift c0 = row_shift(L, j, k, {0, 0, 0});
+    std::array<RowShift, D> sp, sm;
+    for (int b = 0; b < D; ++b) {
+      sp[b] = row_shift(L, j, k, unit(b, +1));
+      sm[b] = row_shift(L, j, k, unit(b, -1));
+    }
+    auto edge = [&](int i) {
+      const std::size_t c = c0.row + i;
+      double sum = 0.0;
+      for (int b = 0; b < D; ++b) {
+        const std::size_t pp = at(sp[b], i, nx), pm = at(sm[b], i, nx);
+        sum += ub[b][c] * (ua[pp] - ua[pm]) + (ub[b][pp] * ua[pp] - ub[b][pm] * ua[pm]);
+      }
+      na[c] = 0.5 * inv2h * sum;
+    };
+    edge(0);
+    std::array<std::ptrdiff_t, D> op, om;
+    for (int b = 0; b < D; ++b) {
+      op[b] = sp[b].offset();
+      om[b] = sm[b].offset();
+    }
+    const std::ptrdiff_t c_row = static_cast<std::ptrdiff_t>(c0.row);
+#pragma omp simd
+    for (int i = 1; i < nx - 1; ++i) {
+      double sum = 0.0;
+      for (int b = 0; b < D; ++b) {
+        const std::ptrdiff_t c = c_row + i, pp = op[b] + i, pm = om[b] + i;
+        sum += ub[b][c] * (ua[pp] - ua[pm]) + (ub[b][pp] * ua[pp] - ub[b][pm] * ua[pm]);
+      }
+      na[c_row + i] = 0.5 * inv2h * sum;
+    }
+    if (nx > 1) edge(nx - 1);
+  }
+}
+
+/// The spectra of one stage's solve, as interleaved (re, im) doubles.
+template <int D>
+struct ModeArrays {
+  const double* lap = nullptr;      // Laplacian symbol per mode
+  const double* inv_lap = nullptr;  // its inverse (0 for the mean mode)
+  std::array<const double*, D> grad{};  // forward-difference symbols
+  std::array<double*, D> rhs{};         // in: the right-hand side; out (Crank-Nicolson): the solution
+  std::array<const double*, D> u_hat{}; // u^n (read by Crank-Nicolson only)
+  std::array<double*, D> scaled{};      // out: the solution / grid size, c2r's input
+  double* phi = nullptr;                // out (Crank-Nicolson): the pressure potential
+};
+
+/// Per mode: v = rhs [+ alpha lam u^n]; phi = (G . v) / lam; v -= G* phi;
+/// the solution v / (1 - alpha lam). Written in real arithmetic, one mode per
+/// SIMD lane (std::complex's products do not vectorise across modes).
+template <int D, bool CrankNicolson>
+void solve_modes(std::size_t modes, const ModeArrays<D>& a, double alpha, double norm) {
+#pragma omp parallel for simd schedule(static)
+  for (std::size_t m = 0; m < modes; ++m) {
+    const std::size_t re = 2 * m, im = re + 1;
+    const double lam = a.lap[m];
+    const double inv_denom = 1.0 / (1.0 - alpha * lam);
+    double vr[D], vi[D];
+    double div_r = 0.0, div_i = 0.0;
+    for (int d = 0; d < D; ++d) {
+      vr[d] = a.rhs[d][re];
+      vi[d] = a.rhs[d][im];
+      if constexpr (CrankNicolson) {
+        vr[d] += alpha * lam * a.u_hat[d][re];
+        vi[d] += alpha * lam * a.u_hat[d][im];
+      }
+      const double gr = a.grad[d][re], gi = a.grad[d][im];  // forward difference: faces -> centre
+      div_r += gr * vr[d] - gi * vi[d];
+      div_i += gr * vi[d] + gi * vr[d];
+    }
+    const double phi_r = div_r * a.inv_lap[m], phi_i = div_i * a.inv_lap[m];
+    for (int d = 0; d < D; ++d) {
+      const double gr = a.grad[d][re], gi = a.grad[d][im];  // minus the backward difference: conj(G)
+      const double sr = (vr[d] + (gr * phi_r + gi * phi_i)) * inv_denom;
+      const double si = (vi[d] + (gr * phi_i - gi * phi_r)) * inv_denom;
+      if constexpr (CrankNicolson) {
+        a.rhs[d][re] = sr;
+        a.rhs[d][im] = si;
+      }
+      a.scaled[d][re] = sr * norm;
+      a.scaled[d][im] = si * norm;
+    }
+    if constexpr (CrankNicolson) {
+      a.phi[re] = phi_r;
+      a.phi[im] = phi_i;
+    }
+  }
+}
 }  // namespace
 
 template <int D>
@@ -72,10 +221,11 @@ Fluid<D>::Fluid(const Grid<D>& grid, double rho, double nu, double dt)
     u_hat_[d].assign(modes_, 0.0);
     work_hat_[d].assign(modes_, 0.0);
     rhat_[d].assign(modes_, 0.0);
-    shift_[d].resize(modes_);
+    grad_[d].resize(modes_);
   }
   phi_hat_.assign(modes_, 0.0);
   lap_.resize(modes_);
+  inv_lap_.resize(modes_);
 
   // Plans are made once, with FFTW_ESTIMATE so that every run makes the same
   // plan (bitwise-reproducible results), and FFTW_UNALIGNED so that any field's
@@ -96,8 +246,11 @@ Fluid<D>::Fluid(const Grid<D>& grid, double rho, double nu, double dt)
       k[d] = static_cast<int>(rest % grid.cells[d]);
       rest /= grid.cells[d];
     }
-    for (int d = 0; d < D; ++d) shift_[d][m] = std::polar(1.0, 2.0 * std::numbers::pi * k[d] / grid.cells[d]);
+    const double inv_h = 1.0 / grid.h;
+    for (int d = 0; d < D; ++d)
+      grad_[d][m] = (std::polar(1.0, 2.0 * std::numbers::pi * k[d] / grid.cells[d]) - 1.0) * inv_h;
     lap_[m] = laplacian_symbol(k);
+    inv_lap_[m] = lap_[m] != 0.0 ? 1.0 / lap_[m] : 0.0;
   }
 }
 
@@ -124,20 +277,10 @@ void Fluid<D>::forward(const VectorField<D>& in, std::vector<cplx>* out) {
 }
 
 template <int D>
-void Fluid<D>::inverse(std::vector<cplx>* in, VectorField<D>& out, bool keep_input) {
-  // c2r overwrites its input, so unless the caller gives it up it works on the scratch spectra.
-  const double norm = 1.0 / static_cast<double>(grid_.size());
+void Fluid<D>::inverse_scaled(std::vector<cplx>* in, VectorField<D>& out) {
 #pragma omp parallel for schedule(static)
-  for (int d = 0; d < D; ++d) {
-    std::vector<cplx>* spectrum = &in[d];
-    if (keep_input) {
-      work_hat_[d] = in[d];
-      spectrum = &work_hat_[d];
-    }
-    fftw_execute_dft_c2r(plans_->inverse, reinterpret_cast<fftw_complex*>(spectrum->data()), out.component(d));
-    double* o = out.component(d);
-    for (std::size_t i = 0; i < grid_.size(); ++i) o[i] *= norm;
-  }
+  for (int d = 0; d < D; ++d)
+    fftw_execute_dft_c2r(plans_->inverse, reinterpret_cast<fftw_complex*>(in[d].data()), out.component(d));
 }
 
 template <int D>
@@ -188,154 +331,104 @@ void Fluid<D>::advection_reference(const VectorField<D>& u, VectorField<D>& out)
 
 template <int D>
 void Fluid<D>::advection(const VectorField<D>& u, VectorField<D>& out) const {
-  // advection_reference's arithmetic, term by term and in the same order, with
-  // the neighbours found per row instead of per access: the row bases of the
-  // shifted rows once per row, the x wrap only at a row's two end nodes, and
-  // the interior of a row a unit-stride loop the compiler vectorises.
+  // Component by component, each pass parallel over rows (a pass needs the
+  // previous one's neighbouring rows complete).
   const Lattice<D> L(grid_);
-  const double inv2h = 0.5 / grid_.h;
-  const std::size_t n = grid_.size();
-  const int nx = L.n[0], rows = L.n[1] * L.n[2];
-  // Index of the node i + sx of the row (j + sy, k + sz), wrapped.
-  struct Shift {
-    std::size_t row;
-    int sx;
-  };
-  auto shift = [&](int j, int k, const std::array<int, 3>& s) {
-    return Shift{L.index(0, Lattice<D>::wrap(j + s[1], L.n[1]), Lattice<D>::wrap(k + s[2], L.n[2])), s[0]};
-  };
-  auto unit = [](int d, int sign) {
-    std::array<int, 3> e{0, 0, 0};
-    e[d] = sign;
-    return e;
-  };
-  auto at = [nx](const Shift& s, int i) { return s.row + static_cast<std::size_t>(Lattice<D>::wrap(i + s.sx, nx)); };
+  const int rows = L.n[1] * L.n[2];
   for (int a = 0; a < D; ++a) {
-    const double* ua = u.component(a);
-    std::array<const double*, D> ub{};
+    const std::array<const double*, D> ub = averaged_for(u, a);
     for (int b = 0; b < D; ++b) {
-      if (b == a) {
-        ub[b] = ua;
-        continue;
-      }
-      std::vector<double>& avg = averaged_[b];
-      avg.resize(n);
-      const double* src = u.component(b);
-      std::array<int, 3> both = unit(a, -1);
-      both[b] += 1;
+      if (b == a) continue;
+      double* avg = averaged_[a * D + b].data();
 #pragma omp parallel for schedule(static)
-      for (int row = 0; row < rows; ++row) {
-        const int j = row % L.n[1], k = row / L.n[1];
-        const Shift s0 = shift(j, k, {0, 0, 0}), s1 = shift(j, k, unit(a, -1)), s2 = shift(j, k, unit(b, +1)),
-                    s3 = shift(j, k, both);
-        double* out_row = avg.data() + s0.row;
-        auto edge = [&](int i) {
-          out_row[i] = 0.25 * (src[at(s0, i)] + src[at(s1, i)] + src[at(s2, i)] + src[at(s3, i)]);
-        };
-        edge(0);
-        // Offsets, not pointers: src + row - 1 may lie before the array.
-        auto offset = [](const Shift& sh) { return static_cast<std::ptrdiff_t>(sh.row) + sh.sx; };
-        const std::ptrdiff_t o0 = offset(s0), o1 = offset(s1), o2 = offset(s2), o3 = offset(s3);
-#pragma omp simd
-        for (int i = 1; i < nx - 1; ++i) out_row[i] = 0.25 * (src[o0 + i] + src[o1 + i] + src[o2 + i] + src[o3 + i]);
-        if (nx > 1) edge(nx - 1);
-      }
-      ub[b] = avg.data();
+      for (int row = 0; row < rows; ++row) average_rows(L, u.component(b), a, b, avg, row, row + 1);
     }
-    double* na = out.component(a);
 #pragma omp parallel for schedule(static)
-    for (int row = 0; row < rows; ++row) {
-      const int j = row % L.n[1], k = row / L.n[1];
-      const Shift c0 = shift(j, k, {0, 0, 0});
-      std::array<Shift, D> sp, sm;
-      for (int b = 0; b < D; ++b) {
-        sp[b] = shift(j, k, unit(b, +1));
-        sm[b] = shift(j, k, unit(b, -1));
-      }
-      auto edge = [&](int i) {
-        const std::size_t c = c0.row + i;
-        double sum = 0.0;
-        for (int b = 0; b < D; ++b) {
-          const std::size_t pp = at(sp[b], i), pm = at(sm[b], i);
-          sum += ub[b][c] * (ua[pp] - ua[pm]) + (ub[b][pp] * ua[pp] - ub[b][pm] * ua[pm]);
-        }
-        na[c] = 0.5 * inv2h * sum;
-      };
-      edge(0);
-      std::array<std::ptrdiff_t, D> op, om;
-      for (int b = 0; b < D; ++b) {
-        op[b] = static_cast<std::ptrdiff_t>(sp[b].row) + sp[b].sx;
-        om[b] = static_cast<std::ptrdiff_t>(sm[b].row) + sm[b].sx;
-      }
-      const std::ptrdiff_t c_row = static_cast<std::ptrdiff_t>(c0.row);
-#pragma omp simd
-      for (int i = 1; i < nx - 1; ++i) {
-        double sum = 0.0;
-        for (int b = 0; b < D; ++b) {
-          const std::ptrdiff_t c = c_row + i, pp = op[b] + i, pm = om[b] + i;
-          sum += ub[b][c] * (ua[pp] - ua[pm]) + (ub[b][pp] * ua[pp] - ub[b][pm] * ua[pm]);
-        }
-        na[c_row + i] = 0.5 * inv2h * sum;
-      }
-      if (nx > 1) edge(nx - 1);
-    }
+    for (int row = 0; row < rows; ++row) advect_rows<D>(L, 0.5 / grid_.h, u.component(a), ub, out.component(a), row, row + 1);
   }
+}
+
+template <int D>
+std::array<const double*, D> Fluid<D>::averaged_for(const VectorField<D>& u, int a) const {
+  std::array<const double*, D> ub{};
+  for (int b = 0; b < D; ++b) {
+    if (b == a) {
+      ub[b] = u.component(a);
+      continue;
+    }
+    averaged_[a * D + b].resize(grid_.size());
+    ub[b] = averaged_[a * D + b].data();
+  }
+  return ub;
 }
 
 template <int D>
 void Fluid<D>::advance(const VectorField<D>& advecting, const VectorField<D>& force, double dt_stage,
                        bool crank_nicolson, VectorField<D>& out) {
-  // rhs = u^n + dt_stage (f/rho - N(advecting)), in physical space.
-  advection(advecting, adv_);
+  // rhat = the spectra of rhs = u^n + dt_stage (f/rho - N(advecting)).
+  // rhat_ is scratch made once (the constructor): a step allocates nothing.
+  std::array<std::vector<cplx>, D>& rhat = rhat_;
   const std::size_t n = grid_.size();
-  for (int a = 0; a < D; ++a) {
+  auto form_rhs = [&](int a, std::size_t i0, std::size_t i1) {
     const double* u = u_.component(a);
     const double* f = force.component(a);
     const double* N = adv_.component(a);
     double* r = rhs_.component(a);
+#pragma omp simd
+    for (std::size_t i = i0; i < i1; ++i) r[i] = u[i] + dt_stage * (f[i] / rho_ - N[i]);
+  };
+  if (D % omp_get_max_threads() == 0) {
+    // As many threads as components, or a divisor of it (one thread too):
+    // each thread takes whole components, from the advection to the forward
+    // FFT, with no barrier in between and its component's arrays in its own
+    // cache. The arithmetic is the same as the other branch's, node by node.
+    const Lattice<D> L(grid_);
+    const int rows = L.n[1] * L.n[2];
 #pragma omp parallel for schedule(static)
-    for (std::size_t i = 0; i < n; ++i) r[i] = u[i] + dt_stage * (f[i] / rho_ - N[i]);
+    for (int a = 0; a < D; ++a) {
+      const std::array<const double*, D> ub = averaged_for(advecting, a);
+      for (int b = 0; b < D; ++b)
+        if (b != a) average_rows(L, advecting.component(b), a, b, averaged_[a * D + b].data(), 0, rows);
+      advect_rows<D>(L, 0.5 / grid_.h, advecting.component(a), ub, adv_.component(a), 0, rows);
+      form_rhs(a, 0, n);
+      fftw_execute_dft_r2c(plans_->forward, rhs_.component(a), reinterpret_cast<fftw_complex*>(rhat[a].data()));
+    }
+  } else {
+    // Fewer components than threads, or not a multiple: every pass parallel over nodes.
+    advection(advecting, adv_);
+    for (int a = 0; a < D; ++a) {
+#pragma omp parallel for schedule(static)
+      for (std::size_t i = 0; i < n; ++i) form_rhs(a, i, i + 1);
+    }
+    forward(rhs_, rhat.data());
   }
-  // rhat_ is scratch made once (the constructor): a step allocates nothing.
-  std::array<std::vector<cplx>, D>& rhat = rhat_;
-  forward(rhs_, rhat.data());
   // Solve (I - alpha nu L) u + G phi = rhs with D u = 0. D commutes with L, so
   // phi = (D rhs) / (D G), and u = (rhs - G phi) / (1 - alpha nu lam): the exact
   // projection, with the pressure p = rho phi / dt_stage taken before the viscous solve.
+  // One pass over the modes also does what c2r's input needs: the solution
+  // divided by the grid size goes to work_hat_ (which c2r may overwrite), and
+  // a Crank-Nicolson stage keeps the solution itself as u_hat_ for the next step.
   const double alpha = (crank_nicolson ? 0.5 : 1.0) * dt_stage * nu_;
-  const double inv_h = 1.0 / grid_.h;
-#pragma omp parallel for schedule(static)
-  for (std::size_t m = 0; m < modes_; ++m) {
-    const double lam = lap_[m];
-    const double denom = 1.0 - alpha * lam;
-    std::array<cplx, D> v;
-    cplx div = 0.0;
-    for (int a = 0; a < D; ++a) {
-      v[a] = rhat[a][m];
-      if (crank_nicolson) v[a] += alpha * lam * u_hat_[a][m];
-      div += (shift_[a][m] - 1.0) * inv_h * v[a];  // forward difference: faces -> centre
-    }
-    const cplx phi = lam != 0.0 ? div / lam : cplx(0.0);
-    for (int a = 0; a < D; ++a) {
-      v[a] -= (1.0 - std::conj(shift_[a][m])) * inv_h * phi;  // backward difference: centre -> face
-      rhat[a][m] = v[a] / denom;
-    }
-    if (crank_nicolson) phi_hat_[m] = phi;
+  const double norm = 1.0 / static_cast<double>(grid_.size());
+  ModeArrays<D> arrays;
+  arrays.lap = lap_.data();
+  arrays.inv_lap = inv_lap_.data();
+  arrays.phi = reinterpret_cast<double*>(phi_hat_.data());
+  for (int d = 0; d < D; ++d) {
+    arrays.grad[d] = reinterpret_cast<const double*>(grad_[d].data());
+    arrays.rhs[d] = reinterpret_cast<double*>(rhat[d].data());
+    arrays.u_hat[d] = reinterpret_cast<const double*>(u_hat_[d].data());
+    arrays.scaled[d] = reinterpret_cast<double*>(work_hat_[d].data());
   }
+  if (crank_nicolson) solve_modes<D, true>(modes_, arrays, alpha, norm);
+  else solve_modes<D, false>(modes_, arrays, alpha, norm);
   if (crank_nicolson) {
     // u^{n+1} = u** - (dt/rho) G p^{n+1/2}, so p = rho phi / dt.
     pressure_valid_ = false;
     phi_scale_ = rho_ / dt_stage;
+    for (int a = 0; a < D; ++a) std::swap(u_hat_[a], rhat[a]);  // a swap, not a copy
   }
-  if (crank_nicolson) {
-    // The spectra become u_hat_ (a swap, not a serial copy); c2r then works on
-    // the per-thread copies that inverse() makes in its parallel loop.
-    for (int a = 0; a < D; ++a) std::swap(u_hat_[a], rhat[a]);
-    inverse(u_hat_.data(), out, /*keep_input=*/true);
-  } else {
-    // rhat is not needed after this, so c2r may overwrite it (no scratch copy).
-    inverse(rhat.data(), out, /*keep_input=*/false);
-  }
+  inverse_scaled(work_hat_.data(), out);
 }
 
 template <int D>
@@ -344,15 +437,18 @@ void Fluid<D>::set_velocity(const VectorField<D>& u) {
   std::array<std::vector<cplx>, D> uh;
   for (int a = 0; a < D; ++a) uh[a].resize(modes_);
   forward(u, uh.data());
-  const double inv_h = 1.0 / grid_.h;
+  const double norm = 1.0 / static_cast<double>(grid_.size());
   for (std::size_t m = 0; m < modes_; ++m) {
     cplx div = 0.0;
-    for (int a = 0; a < D; ++a) div += (shift_[a][m] - 1.0) * inv_h * uh[a][m];
-    const cplx phi = lap_[m] != 0.0 ? div / lap_[m] : cplx(0.0);
-    for (int a = 0; a < D; ++a) uh[a][m] -= (1.0 - std::conj(shift_[a][m])) * inv_h * phi;
+    for (int a = 0; a < D; ++a) div += grad_[a][m] * uh[a][m];
+    const cplx phi = div * inv_lap_[m];
+    for (int a = 0; a < D; ++a) {
+      uh[a][m] += std::conj(grad_[a][m]) * phi;
+      work_hat_[a][m] = uh[a][m] * norm;
+    }
   }
   for (int a = 0; a < D; ++a) u_hat_[a] = uh[a];
-  inverse(uh.data(), u_);
+  inverse_scaled(work_hat_.data(), u_);
 }
 
 template <int D>
@@ -370,12 +466,11 @@ void Fluid<D>::full_step(const VectorField<D>& force) {
 template <int D>
 const ScalarField<D>& Fluid<D>::pressure() {
   if (!pressure_valid_) {
-    std::vector<cplx> p(modes_);
-    for (std::size_t m = 0; m < modes_; ++m) p[m] = phi_hat_[m] * phi_scale_;
+    // c2r's normalisation folded into the scale (one pass over the modes, none over the cells).
+    const double scale = phi_scale_ / static_cast<double>(grid_.size());
+    std::vector<cplx>& p = work_hat_[0];
+    for (std::size_t m = 0; m < modes_; ++m) p[m] = phi_hat_[m] * scale;
     fftw_execute_dft_c2r(plans_->inverse, reinterpret_cast<fftw_complex*>(p.data()), pressure_.component(0));
-    const double norm = 1.0 / static_cast<double>(grid_.size());
-    double* out = pressure_.component(0);
-    for (std::size_t i = 0; i < grid_.size(); ++i) out[i] *= norm;
     pressure_valid_ = true;
   }
   return pressure_;

@@ -94,7 +94,10 @@ class Fluid {
   void advance(const VectorField<D>& advecting, const VectorField<D>& force, double dt_stage, bool crank_nicolson,
                VectorField<D>& out);
   void forward(const VectorField<D>& in, std::vector<std::complex<double>>* out);
-  void inverse(std::vector<std::complex<double>>* in, VectorField<D>& out, bool keep_input = true);
+  /// out = the inverse transform of `in`, which holds the spectra already
+  /// divided by the grid size (c2r's normalisation, folded into the caller's
+  /// pass over the modes) and which c2r overwrites.
+  void inverse_scaled(std::vector<std::complex<double>>* in, VectorField<D>& out);
 
   Grid<D> grid_;
   double rho_, nu_, dt_;
@@ -105,9 +108,15 @@ class Fluid {
   double phi_scale_ = 0.0;
   std::array<std::vector<std::complex<double>>, D> u_hat_, work_hat_, rhat_;
   std::vector<std::complex<double>> phi_hat_;
-  std::array<std::vector<std::complex<double>>, D> shift_;  // e^{i theta_a k_a} per mode, per direction
-  std::vector<double> lap_;                                  // Laplacian symbol per mode
-  mutable std::array<std::vector<double>, D> averaged_;      // u_b averaged to the a-faces (scratch)
+  // Per mode, per direction: the forward difference's symbol (e^{i theta_a k_a} - 1) / h;
+  // the backward difference's is minus its conjugate.
+  std::array<std::vector<std::complex<double>>, D> grad_;
+  std::vector<double> lap_;      // Laplacian symbol per mode
+  std::vector<double> inv_lap_;  // 1 / lap_, and 0 for the mean mode (lap_ = 0)
+  /// Points ub[b] at u_b averaged to the a-faces (the scratch averaged_[a D + b],
+  /// sized here and filled by the caller), and ub[a] at u_a itself.
+  std::array<const double*, D> averaged_for(const VectorField<D>& u, int a) const;
+  mutable std::array<std::vector<double>, D * D> averaged_;  // [a D + b]: u_b averaged to the a-faces (scratch)
   std::unique_ptr<Plans> plans_;
 };
 

@@ -2,11 +2,14 @@
 // that is discretely divergence-free to rounding after every step.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <numbers>
 #include <random>
 #include <vector>
+
+#include <omp.h>
 
 #include "spectral/fluid.hpp"
 
@@ -256,4 +259,53 @@ TEST(SpectralFluid, FastAdvectionMatchesTheReference) {
 TEST(SpectralFluid3D, FastAdvectionMatchesTheReference) {
   for (const auto& cells : {std::array<int, 3>{8, 6, 4}, std::array<int, 3>{2, 4, 6}, std::array<int, 3>{14, 4, 2}})
     EXPECT_LT(advection_mismatch<3>(cells, 11), 1e-14) << cells[0] << "x" << cells[1] << "x" << cells[2];
+}
+
+namespace {
+/// Velocity after a few full steps of a rough, forced flow, on `threads` threads.
+template <int D>
+std::vector<double> stepped_velocity(const std::array<int, D>& cells, int threads) {
+  Grid<D> g;
+  g.cells = cells;
+  g.h = 0.1;
+  spectral::Fluid<D> fluid(g, 1.0, 0.05, 1e-3);
+  VectorField<D> u(g), f(g);
+  std::mt19937 rng(5);
+  std::uniform_real_distribution<double> uni(-1.0, 1.0);
+  for (int a = 0; a < D; ++a)
+    for (std::size_t i = 0; i < g.size(); ++i) {
+      u.component(a)[i] = 2.0 * uni(rng);
+      f.component(a)[i] = 50.0 * uni(rng);
+    }
+  const int before = omp_get_max_threads();
+  omp_set_num_threads(threads);
+  fluid.set_velocity(u);
+  for (int s = 0; s < 4; ++s) {
+    fluid.half_step(f);
+    fluid.full_step(f);
+  }
+  omp_set_num_threads(before);
+  const VectorField<D>& v = fluid.velocity();
+  std::vector<double> out(v.component(0), v.component(0) + D * g.size());
+  return out;
+}
+}  // namespace
+
+TEST(SpectralFluid, StepGivesTheSameBitsOnBothThreadingPaths) {
+  // A stage runs whole components per thread when the thread count divides D
+  // (1 and 2 threads here), and every pass parallel over nodes otherwise (3
+  // threads): the same arithmetic node by node, so the same bits.
+  const std::array<int, 2> cells{24, 10};
+  const auto one = stepped_velocity<2>(cells, 1);
+  EXPECT_EQ(one, stepped_velocity<2>(cells, 2));
+  EXPECT_EQ(one, stepped_velocity<2>(cells, 3));
+  EXPECT_GT(*std::max_element(one.begin(), one.end()), 0.5);  // the flow is not trivial
+}
+
+TEST(SpectralFluid3D, StepGivesTheSameBitsOnBothThreadingPaths) {
+  const std::array<int, 3> cells{10, 6, 8};
+  const auto one = stepped_velocity<3>(cells, 1);  // by component
+  EXPECT_EQ(one, stepped_velocity<3>(cells, 2));   // by node
+  EXPECT_EQ(one, stepped_velocity<3>(cells, 3));   // by component, one each
+  EXPECT_GT(*std::max_element(one.begin(), one.end()), 0.5);
 }

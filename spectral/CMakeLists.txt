@@ -3,7 +3,3 @@
 add_library(vpump_spectral_fluid fluid.cpp)
 add_library(vpump::spectral ALIAS vpump_spectral_fluid)
 target_link_libraries(vpump_spectral_fluid PUBLIC vpump::core OpenMP::OpenMP_CXX PRIVATE PkgConfig::FFTW fmt::fmt vpump_warnings)
-# Complex products without the C99 Annex G NaN recovery (a call to __muldc3
-# when a product comes out NaN): the finite products, the only ones a run
-# has, are the same bits, and the per-mode solve loop then vectorises.
-target_compile_options(vpump_spectral_fluid PRIVATE -fcx-fortran-rules)

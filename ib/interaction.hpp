@@ -300,6 +300,15 @@ void spread_component(const Stencils<D>& stencils, const Points<D>& F, int a, co
   const double inv_hd = 1.0 / std::pow(stencils.grid().h, D);
   for_each_marker_coloured(stencils, [&](std::size_t k) {
     const double amount = F(a, k) * measure(k) * inv_hd;
+    if (stencils.contiguous_rows(k)) {
+      // The same products and sums as for_each_node's, four contiguous nodes at a time.
+      const Row4 wx = load_row(stencils[k].w[0].data());
+      stencils.for_each_row(k, [&](std::size_t base, double wy, double wz) {
+        const Row4 w = D == 2 ? wx * wy : (wx * wy) * wz;
+        store_row(field + base, load_row(field + base) + w * amount);
+      });
+      return;
+    }
     stencils.for_each_node(k, [&](std::size_t idx, double w) { field[idx] += w * amount; });
   });
 }
@@ -307,12 +316,44 @@ void spread_component(const Stencils<D>& stencils, const Points<D>& F, int a, co
 /// U(a, k) = sum_x u(x) delta_h(x - X_k) h^D on one scalar grid.
 template <int D>
 void interpolate_component(const Stencils<D>& stencils, const double* field, int a, Points<D>& U) {
+  // Each marker's sum runs in for_each_node's order, one long chain of
+  // dependent additions; so markers go in groups of four whose chains are
+  // interleaved, row by row (the same sums, four at a time in flight).
+  constexpr int group = 4;
   const int markers = static_cast<int>(stencils.size());
+  const int groups = (markers + group - 1) / group;
 #pragma omp parallel for schedule(static) if (stencils.size() >= kParallelMarkers)
-  for (int k = 0; k < markers; ++k) {
-    double sum = 0.0;
-    stencils.for_each_node(k, [&](std::size_t idx, double w) { sum += w * field[idx]; });
-    U(a, k) = sum;
+  for (int g = 0; g < groups; ++g) {
+    const int k0 = g * group;
+    bool rows = k0 + group <= markers;
+    for (int j = 0; rows && j < group; ++j) rows = stencils.contiguous_rows(k0 + j);
+    if (rows) {
+      std::array<double, group> sum{};
+      std::array<Row4, group> wx;
+      for (int j = 0; j < group; ++j) wx[j] = load_row(stencils[k0 + j].w[0].data());
+      for (int c = 0; c < (D == 3 ? 4 : 1); ++c)
+        for (int b = 0; b < 4; ++b)
+          for (int j = 0; j < group; ++j) {
+            const MarkerStencil<D>& st = stencils[k0 + j];
+            std::size_t base;
+            Row4 w;
+            if constexpr (D == 2) {
+              base = stencils.grid().index(st.node[0][0], st.node[1][b]);
+              w = wx[j] * st.w[1][b];
+            } else {
+              base = stencils.grid().index(st.node[0][0], st.node[1][b], st.node[2][c]);
+              w = (wx[j] * st.w[1][b]) * st.w[2][c];
+            }
+            for (int i = 0; i < 4; ++i) sum[j] += w[i] * field[base + i];
+          }
+      for (int j = 0; j < group; ++j) U(a, k0 + j) = sum[j];
+      continue;
+    }
+    for (int k = k0; k < std::min(k0 + group, markers); ++k) {
+      double sum = 0.0;
+      stencils.for_each_node(k, [&](std::size_t idx, double w) { sum += w * field[idx]; });
+      U(a, k) = sum;
+    }
   }
 }
 

@@ -198,3 +198,68 @@ TEST(Interaction, BlockedCosineStencilsEqualThePerMarkerWeights) {
     }
   EXPECT_LT(worst, 1e-15);
 }
+
+namespace {
+/// The MAC component loops (rows of four, interpolation in groups of four
+/// markers) against for_each_node's per-node loops: the same products and
+/// sums in the same order, so the same bits. Markers over the whole box, so
+/// that some stencils wrap in x (the per-node path) and groups mix both.
+template <int D>
+void check_mac_row_paths(std::array<int, D> cells, int markers) {
+  Grid<D> g;
+  g.cells = cells;
+  g.h = 0.25;
+  const DeltaKernel kernel = make_kernel("cosine4");
+  std::mt19937 rng(17);
+  std::uniform_real_distribution<double> uni(0.0, 1.0);
+  Points<D> X(D, markers), F(D, markers), U;
+  Eigen::VectorXd dA(markers);
+  for (int k = 0; k < markers; ++k) {
+    for (int d = 0; d < D; ++d) {
+      X(d, k) = uni(rng) * g.cells[d] * g.h;
+      F(d, k) = uni(rng) - 0.5;
+    }
+    dA(k) = 0.01 + uni(rng) * 0.02;
+  }
+  VectorField<D> u(g), f(g), f_ref(g);
+  for (int d = 0; d < D; ++d)
+    for (std::size_t i = 0; i < g.storage_size(); ++i) u.component(d)[i] = uni(rng) - 0.5;
+  MacStencils<D> st;
+  st.update(kernel, g, X);
+  spread(st, F, dA, f);
+  interpolate(st, u, U);
+  int wrapped = 0;
+  const double inv_hd = 1.0 / std::pow(g.h, D);
+  for (int a = 0; a < D; ++a) {
+    const Stencils<D>& s = st.component[a];
+    double* field = f_ref.component(a);
+    for (int k = 0; k < markers; ++k) wrapped += !s.contiguous_rows(k);
+    for_each_marker_coloured(s, [&](std::size_t k) {
+      const double amount = F(a, k) * dA(k) * inv_hd;
+      s.for_each_node(k, [&](std::size_t idx, double w) { field[idx] += w * amount; });
+    });
+  }
+  for (int a = 0; a < D; ++a) {
+    double largest = 0.0;
+    for (std::size_t i = 0; i < g.storage_size(); ++i) {
+      ASSERT_EQ(f.component(a)[i], f_ref.component(a)[i]) << "component " << a << " node " << i;
+      largest = std::max(largest, std::abs(f_ref.component(a)[i]));
+    }
+    EXPECT_GT(largest, 0.0);
+  }
+  for (int a = 0; a < D; ++a) {
+    const Stencils<D>& s = st.component[a];
+    for (int k = 0; k < markers; ++k) {
+      double sum = 0.0;
+      s.for_each_node(k, [&](std::size_t idx, double w) { sum += w * u.component(a)[idx]; });
+      ASSERT_EQ(U(a, k), sum) << "component " << a << " marker " << k;
+    }
+  }
+  EXPECT_GT(wrapped, 0);                 // the per-node path ran
+  EXPECT_LT(wrapped, D * markers / 2);   // and mostly the rows
+}
+}  // namespace
+
+TEST(Interaction, MacRowLoopsMatchThePerNodeLoops2D) { check_mac_row_paths<2>({24, 14}, 203); }
+
+TEST(Interaction, MacRowLoopsMatchThePerNodeLoops3D) { check_mac_row_paths<3>({16, 10, 12}, 150); }

@@ -139,15 +139,34 @@ class Stencils {
       const int k0 = b * block, m = std::min(block, n - k0);
       alignas(64) double r[block * D];
       alignas(64) double w[4][block * D];
+      alignas(64) int first[block * D];
+      // X is column-major, so the block's coordinates are contiguous: entry
+      // i is coordinate i % D of marker k0 + i / D.
+      const double* x = X.data() + static_cast<std::ptrdiff_t>(k0) * D;
+      const double h = grid.h;
+      const int count = m * D;
+      alignas(64) double offsets[block * D];  // offset[i % D], spelled out for the vector loop
+      for (int i = 0; i < count; ++i) offsets[i] = offset[i % D];
+#pragma omp simd
+      for (int i = 0; i < count; ++i) {
+        const double s = x[i] / h - offsets[i];
+        // floor(s - 2) + 1, the floor by truncation and a correction below
+        // zero: GCC does not vectorise std::floor under -ftrapping-math.
+        const double v = s - 2.0;
+        const int t = static_cast<int>(v);
+        first[i] = t - (static_cast<double>(t) > v) + 1;
+        r[i] = s - first[i];
+      }
       for (int j = 0; j < m; ++j)
         for (int d = 0; d < D; ++d) {
-          const double s = X(d, k0 + j) / grid.h - offset[d];
-          const int first = static_cast<int>(std::floor(s - 2.0)) + 1;
           MarkerStencil<D>& st = stencils_[k0 + j];
-          for (int a = 0; a < 4; ++a) st.node[d][a] = grid.wrap(first + a, d);
-          r[j * D + d] = s - first;
+          const int f = first[j * D + d], len = grid.cells[d];
+          if (f >= 0 && f + 3 < len) {
+            for (int a = 0; a < 4; ++a) st.node[d][a] = f + a;  // no wrap: the common case
+          } else {
+            for (int a = 0; a < 4; ++a) st.node[d][a] = grid.wrap(f + a, d);
+          }
         }
-      const int count = m * D;
 #pragma omp simd
       for (int i = 0; i < count; ++i) {
         double c = 0.0, sn = 0.0;
@@ -177,18 +196,32 @@ class Stencils {
     if (slabs_ % 2) --slabs_;
     if (slabs_ < 2) {
       slabs_ = 0;
+      slab_width_ = 0;
       return;
     }
     const int width = n / slabs_;
     const int markers = static_cast<int>(stencils_.size());
-    // The buffers are members: this runs at every marker move, so it allocates only once.
-    slab_start_.assign(slabs_ + 1, 0);
-    slab_marker_.resize(markers);
+    // The buffers are members: this runs at every marker move, so it allocates
+    // only once. Markers move a small fraction of a cell per step, so mostly
+    // no marker changes slab, and then the sorted lists stand as they are.
+    bool moved = width != slab_width_ || axis != slab_axis_ || static_cast<int>(slab_of_.size()) != markers ||
+                 static_cast<int>(slab_start_.size()) != slabs_ + 1 || static_cast<int>(slab_of_node_.size()) != n;
+    if (moved) {
+      slab_of_node_.resize(n);  // the slab of each node along the axis: no division per marker
+      for (int i = 0; i < n; ++i) slab_of_node_[i] = std::min(i / width, slabs_ - 1);
+    }
+    slab_width_ = width;
+    slab_axis_ = axis;
     slab_of_.resize(markers);
     for (int k = 0; k < markers; ++k) {
-      slab_of_[k] = std::min(stencils_[k].node[axis][0] / width, slabs_ - 1);
-      ++slab_start_[slab_of_[k] + 1];
+      const int s = slab_of_node_[stencils_[k].node[axis][0]];
+      moved = moved || s != slab_of_[k];
+      slab_of_[k] = s;
     }
+    if (!moved) return;
+    slab_start_.assign(slabs_ + 1, 0);
+    slab_marker_.resize(markers);
+    for (int k = 0; k < markers; ++k) ++slab_start_[slab_of_[k] + 1];
     for (int s = 0; s < slabs_; ++s) slab_start_[s + 1] += slab_start_[s];
     fill_.assign(slab_start_.begin(), slab_start_.end() - 1);
     for (int k = 0; k < markers; ++k) slab_marker_[fill_[slab_of_[k]]++] = k;  // stable: index order per slab
@@ -198,7 +231,8 @@ class Stencils {
   Grid<D> grid_{};
   std::vector<MarkerStencil<D>> stencils_;
   int slabs_ = 0;
-  std::vector<int> slab_start_, slab_marker_, slab_of_, fill_;
+  int slab_width_ = 0, slab_axis_ = 0;  // what the slab lists were sorted for (width 0: none yet)
+  std::vector<int> slab_start_, slab_marker_, slab_of_, slab_of_node_, fill_;
 };
 
 /// Runs spread_one(k) over all markers in the coloured order (see the top of this file).

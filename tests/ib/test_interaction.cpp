@@ -263,3 +263,38 @@ void check_mac_row_paths(std::array<int, D> cells, int markers) {
 TEST(Interaction, MacRowLoopsMatchThePerNodeLoops2D) { check_mac_row_paths<2>({24, 14}, 203); }
 
 TEST(Interaction, MacRowLoopsMatchThePerNodeLoops3D) { check_mac_row_paths<3>({16, 10, 12}, 150); }
+
+TEST(Interaction, StencilsUpdatedInPlaceEqualFreshOnesAsMarkersMove) {
+  // Stencils::update keeps its slab lists while no marker changes slab and
+  // re-sorts them when one does: either way the spreading equals that of
+  // stencils built afresh for the same positions, bit for bit.
+  Grid<2> g;
+  g.cells = {40, 12};
+  g.h = 0.5;
+  const DeltaKernel kernel = make_kernel("cosine4");
+  std::mt19937 rng(23);
+  std::uniform_real_distribution<double> uni(0.0, 1.0);
+  const int n = 300;
+  Points<2> X(2, n), F(2, n);
+  Eigen::VectorXd dA = Eigen::VectorXd::Constant(n, 0.01);
+  for (int k = 0; k < n; ++k) {
+    X(0, k) = uni(rng) * g.cells[0] * g.h;
+    X(1, k) = uni(rng) * g.cells[1] * g.h;
+    F(0, k) = uni(rng) - 0.5;
+    F(1, k) = uni(rng) - 0.5;
+  }
+  Stencils<2> reused(kernel, g, X);
+  ASSERT_GE(reused.slabs(), 2);
+  // Small moves (no slab change for most steps), then a large one (many change).
+  for (const double move : {1e-3, 1e-3, 0.3 * g.h, 1e-3, 4.0 * g.h}) {
+    X.row(0).array() += move;
+    reused.update(kernel, g, X);
+    const Stencils<2> fresh(kernel, g, X);
+    VectorField<2> a(g), b(g);
+    spread(reused, F, dA, a);
+    spread(fresh, F, dA, b);
+    for (int d = 0; d < 2; ++d)
+      for (std::size_t i = 0; i < g.storage_size(); ++i)
+        ASSERT_EQ(a.component(d)[i], b.component(d)[i]) << "move " << move << " component " << d << " node " << i;
+  }
+}

@@ -8,9 +8,11 @@
 //    interpolate_velocity(u^n, X^n); move_markers(dt/2);        // X^{n+1/2}
 //    compute_forces(t + dt/2); spread_forces();                   // f^{n+1/2}
 //    fluid.half_step(f);  interpolate_velocity(u^{n+1/2}, X^{n+1/2});
-//    fluid.full_step(f);  move_markers(dt) from X^n;               // X^{n+1}
+//    fluid.full_step(f);  move the markers by dt from X^n;        // X^{n+1}
 #include <chrono>
 #include <functional>
+
+#include <omp.h>
 
 #include "core/grid.hpp"
 #include "geometry/structure.hpp"
@@ -29,6 +31,32 @@ using TargetUpdate = std::function<void(double t, Points<D>& target)>;
 namespace detail {
 using Clock = std::chrono::steady_clock;
 inline double since(Clock::time_point t0) { return std::chrono::duration<double>(Clock::now() - t0).count(); }
+
+/// Runs a() and b(), which must not touch the same data, side by side on two
+/// threads if `parallel`, else one after the other. For the structures whose
+/// IB loops are serial (below kParallelMarkers markers): with a second thread
+/// the new positions' stencils and the forces at them are made at once.
+/// Nothing depends on the choice but the time.
+template <class A, class B>
+void concurrently(bool parallel, A&& a, B&& b) {
+  if (!parallel) {
+    a();
+    b();
+    return;
+  }
+#pragma omp parallel sections num_threads(2)
+  {
+#pragma omp section
+    a();
+#pragma omp section
+    b();
+  }
+}
+
+template <int D>
+bool overlap_stencils_and_forces(const Structure<D>& s) {
+  return omp_get_max_threads() > 1 && static_cast<std::size_t>(s.size()) < kParallelMarkers;
+}
 }  // namespace detail
 
 template <class L>
@@ -48,7 +76,11 @@ class LbmCoupling {
     const auto t0 = detail::Clock::now();
     interpolate_velocity();
     move_markers();
-    compute_forces();
+    // The new positions' weights serve this step's spreading and the next
+    // step's interpolation; the forces need the positions only.
+    detail::concurrently(
+        detail::overlap_stencils_and_forces(s_), [&] { stencils_.update(kernel_, fluid_.grid(), s_.position); },
+        [&] { compute_forces(); });
     spread_forces();
     ib_seconds_ += detail::since(t0);
     lbm_step();
@@ -77,11 +109,7 @@ class LbmCoupling {
     interpolate(stencils_, fluid_.velocity(), velocity_);
     velocity_ *= units_.velocity_to_physical(1.0);
   }
-  void move_markers() {
-    s_.position += units_.dt() * velocity_;
-    // The new positions' weights serve this step's spreading and the next step's interpolation.
-    stencils_.update(kernel_, fluid_.grid(), s_.position);
-  }
+  void move_markers() { s_.position += units_.dt() * velocity_; }
   void compute_forces() {
     if (drive_) drive_(time() + units_.dt(), s_.target);
     vpump::compute_forces(s_, force_);
@@ -119,7 +147,10 @@ class SpectralCoupling {
     interpolate_velocity(fluid_.velocity());
     start_ = s_.position;
     move_markers(0.5 * dt);
-    compute_forces(time() + 0.5 * dt);
+    const double t_half = time() + 0.5 * dt;
+    detail::concurrently(
+        detail::overlap_stencils_and_forces(s_), [&] { stencils_.update(kernel_, fluid_.grid(), s_.position); },
+        [&] { compute_forces(t_half); });
     spread_forces();
     ib_seconds_ += detail::since(t0);
     const VectorField<D>& u_half = fluid_.half_step(force_field_);
@@ -150,10 +181,7 @@ class SpectralCoupling {
 
  private:
   void interpolate_velocity(const VectorField<D>& u) { interpolate(stencils_, u, velocity_); }
-  void move_markers(double dt) {
-    s_.position += dt * velocity_;
-    stencils_.update(kernel_, fluid_.grid(), s_.position);
-  }
+  void move_markers(double dt) { s_.position += dt * velocity_; }
   void compute_forces(double t) {
     if (drive_) drive_(t, s_.target);
     vpump::compute_forces(s_, force_);

@@ -298,3 +298,52 @@ TEST(Interaction, StencilsUpdatedInPlaceEqualFreshOnesAsMarkersMove) {
         ASSERT_EQ(a.component(d)[i], b.component(d)[i]) << "move " << move << " component " << d << " node " << i;
   }
 }
+
+TEST(Interaction, SmallStructuresGoByComponentOnTwoThreadsWithTheSameBits) {
+  // Below kParallelMarkers, two threads spread and interpolate one component
+  // each (by_component); one thread does all components marker by marker.
+  // A component's sums are the same either way.
+  for (const int dims : {2, 3}) {
+    auto run = [&]<int D>(std::integral_constant<int, D>) {
+      Grid<D> g;
+      for (int d = 0; d < D; ++d) g.cells[d] = 12 + 4 * d;
+      g.h = 0.25;
+      const DeltaKernel kernel = make_kernel("cosine4");
+      std::mt19937 rng(31);
+      std::uniform_real_distribution<double> uni(0.0, 1.0);
+      const int n = 500;
+      Points<D> X(D, n), F(D, n);
+      Eigen::VectorXd dA(n);
+      for (int k = 0; k < n; ++k) {
+        for (int d = 0; d < D; ++d) {
+          X(d, k) = uni(rng) * g.cells[d] * g.h;
+          F(d, k) = uni(rng) - 0.5;
+        }
+        dA(k) = 0.01 + 0.02 * uni(rng);
+      }
+      const Stencils<D> st(kernel, g, X);
+      ASSERT_LT(st.size(), kParallelMarkers);
+      VectorField<D> u(g), one(g), two(g);
+      for (int d = 0; d < D; ++d)
+        for (std::size_t i = 0; i < g.storage_size(); ++i) u.component(d)[i] = uni(rng) - 0.5;
+      Points<D> U1, U2;
+      const int before = omp_get_max_threads();
+      omp_set_num_threads(1);
+      EXPECT_FALSE(by_component(st));
+      spread(st, F, dA, one);
+      interpolate(st, u, U1);
+      omp_set_num_threads(2);
+      EXPECT_TRUE(by_component(st));
+      spread(st, F, dA, two);
+      interpolate(st, u, U2);
+      omp_set_num_threads(before);
+      for (int d = 0; d < D; ++d)
+        for (std::size_t i = 0; i < g.storage_size(); ++i)
+          ASSERT_EQ(one.component(d)[i], two.component(d)[i]) << D << "D component " << d << " node " << i;
+      EXPECT_TRUE(U1 == U2) << D << "D interpolation";
+      EXPECT_GT(U1.cwiseAbs().maxCoeff(), 0.0);
+    };
+    if (dims == 2) run(std::integral_constant<int, 2>{});
+    else run(std::integral_constant<int, 3>{});
+  }
+}

@@ -10,9 +10,7 @@
 // each at least a kernel support wide, so the stencils of two slabs of the same parity
 // never share a node. The even slabs are spread in parallel, then the odd ones,
 // each slab's markers in index order; every node therefore receives its
-// contributions in one fixed order, whatever the number of threads. Structures
-// too small to share out by markers (below kParallelMarkers) go one component
-// per thread instead, when there is a second one: the same sums again.
+// contributions in one fixed order, whatever the number of threads.
 // `spread_reference` is the plain serial loop over all markers, the test oracle.
 //
 // The separable weights of every marker are computed once per position
@@ -23,19 +21,16 @@
 #include <cmath>
 #include <vector>
 
-#include <omp.h>
-
 #include "core/grid.hpp"
 #include "geometry/structure.hpp"
 #include "ib/kernels.hpp"
 
 namespace vpump {
 
-/// Structures with fewer markers are not shared out by markers: an OpenMP
-/// region per colour costs more than the work of a few thousand markers
-/// (tank2d's 6070 took 46 ns per marker on 2 threads against 28 on one;
-/// vpump_bench). They go one component per thread (by_component) instead.
-/// The results do not depend on the switch.
+/// Structures with fewer markers run their IB loops on one thread: an OpenMP
+/// region costs more than the work of a few thousand markers (tank2d's 6070
+/// took 46 ns per marker on 2 threads against 28 on one; vpump_bench). The
+/// results do not depend on the switch.
 inline constexpr std::size_t kParallelMarkers = 16384;
 
 /// Four doubles as one vector (GCC's vector extension): a stencil's x row.
@@ -259,33 +254,24 @@ void for_each_marker_coloured(const Stencils<D>& stencils, SpreadOne&& spread_on
   }
 }
 
-/// Spreads marker k's force density F(:, k) measure(k) / h^D onto the
-/// components [d0, d1) of f (all D unless a caller spreads one per thread:
-/// a component's sums are the same either way).
+/// Spreads marker k's force density F(:, k) measure(k) / h^D onto the D components f.
 template <int D>
 inline void spread_marker(const Stencils<D>& stencils, const Points<D>& F, const Eigen::VectorXd& measure,
-                          double inv_hd, const std::array<double*, D>& f, std::size_t k, int d0 = 0, int d1 = D) {
+                          double inv_hd, const std::array<double*, D>& f, std::size_t k) {
   std::array<double, D> amount{};
-  for (int d = d0; d < d1; ++d) amount[d] = F(d, k) * measure(k) * inv_hd;
+  for (int d = 0; d < D; ++d) amount[d] = F(d, k) * measure(k) * inv_hd;
   if (stencils.contiguous_rows(k)) {
     // The same products and sums as below, four contiguous nodes at a time.
     const Row4 wx = load_row(stencils[k].w[0].data());
     stencils.for_each_row(k, [&](std::size_t base, double wy, double wz) {
       const Row4 w = D == 2 ? wx * wy : (wx * wy) * wz;
-      for (int d = d0; d < d1; ++d) store_row(f[d] + base, load_row(f[d] + base) + w * amount[d]);
+      for (int d = 0; d < D; ++d) store_row(f[d] + base, load_row(f[d] + base) + w * amount[d]);
     });
     return;
   }
   stencils.for_each_node(k, [&](std::size_t idx, double w) {
-    for (int d = d0; d < d1; ++d) f[d][idx] += w * amount[d];
+    for (int d = 0; d < D; ++d) f[d][idx] += w * amount[d];
   });
-}
-
-/// Whether a structure's IB loops go one component per thread: for those too
-/// small to share out by markers (kParallelMarkers), when there is a second thread.
-template <int D>
-bool by_component(const Stencils<D>& stencils) {
-  return stencils.size() < kParallelMarkers && omp_get_max_threads() > 1 && !omp_in_parallel();
 }
 
 template <int D>
@@ -300,13 +286,6 @@ template <int D>
 void spread(const Stencils<D>& stencils, const Points<D>& F, const Eigen::VectorXd& measure, VectorField<D>& force) {
   const double inv_hd = 1.0 / std::pow(force.grid().h, D);
   const auto f = components(force);
-  if (by_component(stencils)) {
-#pragma omp parallel for schedule(static) num_threads(std::min(D, omp_get_max_threads()))
-    for (int d = 0; d < D; ++d)
-      for_each_marker_coloured(stencils,
-                               [&](std::size_t k) { spread_marker<D>(stencils, F, measure, inv_hd, f, k, d, d + 1); });
-    return;
-  }
   for_each_marker_coloured(stencils, [&](std::size_t k) { spread_marker<D>(stencils, F, measure, inv_hd, f, k); });
 }
 
@@ -326,8 +305,8 @@ void interpolate(const Stencils<D>& stencils, const VectorField<D>& velocity, Po
   std::array<const double*, D> u{};
   for (int d = 0; d < D; ++d) u[d] = velocity.component(d);
   const int markers = static_cast<int>(stencils.size());
-  // Components [d0, d1) of marker k.
-  auto one = [&](int k, int d0, int d1) {
+#pragma omp parallel for schedule(static) if (stencils.size() >= kParallelMarkers)
+  for (int k = 0; k < markers; ++k) {
     std::array<double, D> sum{};
     if (stencils.contiguous_rows(k)) {
       // Four partial sums per component, one per x offset, added at the end:
@@ -336,24 +315,16 @@ void interpolate(const Stencils<D>& stencils, const VectorField<D>& velocity, Po
       std::array<Row4, D> part{};
       stencils.for_each_row(k, [&](std::size_t base, double wy, double wz) {
         const Row4 w = D == 2 ? wx * wy : (wx * wy) * wz;
-        for (int d = d0; d < d1; ++d) part[d] += w * load_row(u[d] + base);
+        for (int d = 0; d < D; ++d) part[d] += w * load_row(u[d] + base);
       });
-      for (int d = d0; d < d1; ++d) sum[d] = (part[d][0] + part[d][1]) + (part[d][2] + part[d][3]);
+      for (int d = 0; d < D; ++d) sum[d] = (part[d][0] + part[d][1]) + (part[d][2] + part[d][3]);
     } else {
       stencils.for_each_node(k, [&](std::size_t idx, double w) {
-        for (int d = d0; d < d1; ++d) sum[d] += w * u[d][idx];
+        for (int d = 0; d < D; ++d) sum[d] += w * u[d][idx];
       });
     }
-    for (int d = d0; d < d1; ++d) U(d, k) = sum[d];
-  };
-  if (by_component(stencils)) {
-#pragma omp parallel for schedule(static) num_threads(std::min(D, omp_get_max_threads()))
-    for (int d = 0; d < D; ++d)
-      for (int k = 0; k < markers; ++k) one(k, d, d + 1);
-    return;
+    for (int d = 0; d < D; ++d) U(d, k) = sum[d];
   }
-#pragma omp parallel for schedule(static) if (stencils.size() >= kParallelMarkers)
-  for (int k = 0; k < markers; ++k) one(k, 0, D);
 }
 
 /// Component a of F spread onto one scalar grid (a MAC component) with its own stencils.

@@ -36,6 +36,8 @@ inline double since(Clock::time_point t0) { return std::chrono::duration<double>
 /// threads if `parallel`, else one after the other. For the structures whose
 /// IB loops are serial (below kParallelMarkers markers): with a second thread
 /// the new positions' stencils and the forces at them are made at once.
+/// a() runs on the calling thread, so that what it writes (the stencils, read
+/// by the spreading and interpolation that follow there) stays in its cache.
 /// Nothing depends on the choice but the time.
 template <class A, class B>
 void concurrently(bool parallel, A&& a, B&& b) {
@@ -44,17 +46,59 @@ void concurrently(bool parallel, A&& a, B&& b) {
     b();
     return;
   }
-#pragma omp parallel sections num_threads(2)
+#pragma omp parallel num_threads(2)
   {
-#pragma omp section
-    a();
-#pragma omp section
-    b();
+    if (omp_get_thread_num() == 0) a();
+    else b();
   }
 }
 
+/// Whether a step's IB makes the stencils and the forces side by side
+/// (concurrently): chosen by timing both ways in turns, since which is faster
+/// depends on the machine, and on a shared one it changes during a run (on
+/// the project's 2-core VM, tank2d's step was 17% faster with the overlap in
+/// one hour and 8% slower in the next: the hand-off of the positions and
+/// forces between the cores costs more or less). The results are the same
+/// either way; only the time differs.
+class OverlapTuner {
+ public:
+  /// Each tuning round times blocks of `block` steps, the two ways alternately,
+  /// `blocks` blocks each; a round starts every `period` steps.
+  static constexpr long block = 32, blocks = 4, period = 16384;
+
+  /// Sets whether the overlap is possible at all (a second thread, a
+  /// structure below kParallelMarkers).
+  void enable(bool possible) { possible_ = possible; }
+  /// The way to run this step.
+  [[nodiscard]] bool overlap() const {
+    if (!possible_) return false;
+    const long in_round = step_ % period;
+    if (in_round < 2 * block * blocks) return (in_round / block) % 2 == 1;  // tuning: alternate
+    return choice_;
+  }
+  /// Records the IB time of the step just run the way overlap() said.
+  void record(double seconds) {
+    if (possible_) {
+      const long in_round = step_ % period;
+      if (in_round < 2 * block * blocks) {
+        total_[(in_round / block) % 2] += seconds;
+        if (in_round == 2 * block * blocks - 1) {
+          choice_ = total_[1] < total_[0];
+          total_[0] = total_[1] = 0.0;
+        }
+      }
+    }
+    ++step_;
+  }
+
+ private:
+  bool possible_ = false, choice_ = false;
+  long step_ = 0;
+  double total_[2] = {0.0, 0.0};
+};
+
 template <int D>
-bool overlap_stencils_and_forces(const Structure<D>& s) {
+bool overlap_possible(const Structure<D>& s) {
   return omp_get_max_threads() > 1 && static_cast<std::size_t>(s.size()) < kParallelMarkers;
 }
 }  // namespace detail
@@ -78,11 +122,13 @@ class LbmCoupling {
     move_markers();
     // The new positions' weights serve this step's spreading and the next
     // step's interpolation; the forces need the positions only.
+    tuner_.enable(detail::overlap_possible(s_));
     detail::concurrently(
-        detail::overlap_stencils_and_forces(s_), [&] { stencils_.update(kernel_, fluid_.grid(), s_.position); },
-        [&] { compute_forces(); });
+        tuner_.overlap(), [&] { stencils_.update(kernel_, fluid_.grid(), s_.position); }, [&] { compute_forces(); });
     spread_forces();
-    ib_seconds_ += detail::since(t0);
+    const double ib = detail::since(t0);
+    tuner_.record(ib);
+    ib_seconds_ += ib;
     lbm_step();
     ++steps_;
   }
@@ -128,6 +174,7 @@ class LbmCoupling {
   lbm::Fluid<L> fluid_;
   Stencils<D> stencils_;
   Points<D> velocity_, force_;
+  detail::OverlapTuner tuner_;
   long steps_ = 0;
   double ib_seconds_ = 0.0;
 };
@@ -148,11 +195,14 @@ class SpectralCoupling {
     start_ = s_.position;
     move_markers(0.5 * dt);
     const double t_half = time() + 0.5 * dt;
+    tuner_.enable(detail::overlap_possible(s_));
     detail::concurrently(
-        detail::overlap_stencils_and_forces(s_), [&] { stencils_.update(kernel_, fluid_.grid(), s_.position); },
+        tuner_.overlap(), [&] { stencils_.update(kernel_, fluid_.grid(), s_.position); },
         [&] { compute_forces(t_half); });
     spread_forces();
-    ib_seconds_ += detail::since(t0);
+    const double ib = detail::since(t0);
+    tuner_.record(ib);
+    ib_seconds_ += ib;
     const VectorField<D>& u_half = fluid_.half_step(force_field_);
     const auto t1 = detail::Clock::now();
     interpolate_velocity(u_half);
@@ -198,6 +248,7 @@ class SpectralCoupling {
   VectorField<D> force_field_;
   MacStencils<D> stencils_;
   Points<D> velocity_, force_, start_;
+  detail::OverlapTuner tuner_;
   long steps_ = 0;
   double ib_seconds_ = 0.0;
 };

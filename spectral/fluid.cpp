@@ -143,8 +143,9 @@ struct ModeArrays {
   double* phi = nullptr;                // out (Crank-Nicolson): the pressure potential
 };
 
-/// Per mode: v = rhs [+ alpha lam u^n]; phi = (G . v) / lam; v -= G* phi;
-/// the solution v / (1 - alpha lam). Written in real arithmetic, one mode per
+/// Per mode: v = rhs [+ alpha lam u^n]; phi = (D v) / lam, D the forward
+/// difference (symbol grad); v -= G phi, G the backward difference (symbol
+/// -conj(grad)); the solution v / (1 - alpha lam). Written in real arithmetic, one mode per
 /// SIMD lane (std::complex's products do not vectorise across modes).
 template <int D, bool CrankNicolson>
 void solve_modes(std::size_t modes, const ModeArrays<D>& a, double alpha, double norm) {

@@ -395,11 +395,14 @@ void Fluid<D>::advance(const VectorField<D>& advecting, const VectorField<D>& fo
       fftw_execute_dft_r2c(plans_->forward, rhs_.component(a), reinterpret_cast<fftw_complex*>(rhat[a].data()));
     }
   } else {
-    // Fewer components than threads, or not a multiple: every pass parallel over nodes.
+    // A thread count that does not divide D: every pass parallel over nodes,
+    // the right-hand side in one contiguous range of nodes per thread.
     advection(advecting, adv_);
-    for (int a = 0; a < D; ++a) {
-#pragma omp parallel for schedule(static)
-      for (std::size_t i = 0; i < n; ++i) form_rhs(a, i, i + 1);
+#pragma omp parallel
+    {
+      const auto t = static_cast<std::size_t>(omp_get_thread_num());
+      const auto threads = static_cast<std::size_t>(omp_get_num_threads());
+      for (int a = 0; a < D; ++a) form_rhs(a, n * t / threads, n * (t + 1) / threads);
     }
     forward(rhs_, rhat.data());
   }

@@ -117,6 +117,23 @@ TEST(Interaction, MacSpreadAndInterpolateAreAdjoint) {
 }
 
 namespace {
+/// `markers` markers anywhere in the box, forces in [-1/2, 1/2), measures in [0.01, 0.03).
+template <int D>
+void random_markers(const Grid<D>& g, int markers, std::mt19937& rng, Points<D>& X, Points<D>& F,
+                    Eigen::VectorXd& dA) {
+  std::uniform_real_distribution<double> uni(0.0, 1.0);
+  X.resize(D, markers);
+  F.resize(D, markers);
+  dA.resize(markers);
+  for (int k = 0; k < markers; ++k) {
+    for (int d = 0; d < D; ++d) {
+      X(d, k) = uni(rng) * g.cells[d] * g.h;
+      F(d, k) = uni(rng) - 0.5;
+    }
+    dA(k) = 0.01 + uni(rng) * 0.02;
+  }
+}
+
 /// Coloured parallel spreading against the serial oracle: equal to rounding
 /// (the same sums in another order: each node gets at most markers * 16
 /// (2D) or 64 (3D) terms of size |F| dA / h^D, so the difference is a few ulps
@@ -128,16 +145,9 @@ void check_coloured_spread(std::array<int, D> cells, int markers) {
   g.h = 0.25;
   const DeltaKernel kernel = make_kernel("cosine4");
   std::mt19937 rng(11);
-  std::uniform_real_distribution<double> uni(0.0, 1.0);
-  Points<D> X(D, markers), F(D, markers);
-  Eigen::VectorXd dA(markers);
-  for (int k = 0; k < markers; ++k) {
-    for (int d = 0; d < D; ++d) {
-      X(d, k) = uni(rng) * g.cells[d] * g.h;  // every slab, the seams included
-      F(d, k) = uni(rng) - 0.5;
-    }
-    dA(k) = 0.01 + uni(rng) * 0.02;
-  }
+  Points<D> X, F;
+  Eigen::VectorXd dA;
+  random_markers(g, markers, rng, X, F, dA);  // every slab, the seams included
   const Stencils<D> st(kernel, g, X);
   ASSERT_GE(st.slabs(), 2);
   ASSERT_EQ(st.slabs() % 2, 0);
@@ -212,15 +222,9 @@ void check_mac_row_paths(std::array<int, D> cells, int markers) {
   const DeltaKernel kernel = make_kernel("cosine4");
   std::mt19937 rng(17);
   std::uniform_real_distribution<double> uni(0.0, 1.0);
-  Points<D> X(D, markers), F(D, markers), U;
-  Eigen::VectorXd dA(markers);
-  for (int k = 0; k < markers; ++k) {
-    for (int d = 0; d < D; ++d) {
-      X(d, k) = uni(rng) * g.cells[d] * g.h;
-      F(d, k) = uni(rng) - 0.5;
-    }
-    dA(k) = 0.01 + uni(rng) * 0.02;
-  }
+  Points<D> X, F, U;
+  Eigen::VectorXd dA;
+  random_markers(g, markers, rng, X, F, dA);
   VectorField<D> u(g), f(g), f_ref(g);
   for (int d = 0; d < D; ++d)
     for (std::size_t i = 0; i < g.storage_size(); ++i) u.component(d)[i] = uni(rng) - 0.5;

@@ -112,11 +112,15 @@ class LbmCoupling {
       : s_(structure), units_(units), kernel_(kernel), drive_(std::move(drive)), fluid_(grid, [&] {
           collision.tau = units.tau();
           return collision;
-        }()) {
+        }()),
+        always_needed_(grid.storage_size(), 0) {
     stencils_.update(kernel_, grid, s_.position);
   }
 
-  void step() {
+  /// One step. With full_moments = false the fluid makes rho and u only
+  /// where the next step's IB and always_needed() read them (the rest when
+  /// first asked for): for the steps after which no one reads the whole fields.
+  void step(bool full_moments = true) {
     const auto t0 = detail::Clock::now();
     interpolate_velocity();
     move_markers();
@@ -129,7 +133,7 @@ class LbmCoupling {
     const double ib = detail::since(t0);
     tuner_.record(ib);
     ib_seconds_ += ib;
-    lbm_step();
+    lbm_step(full_moments);
     ++steps_;
   }
 
@@ -138,6 +142,10 @@ class LbmCoupling {
   [[nodiscard]] double ib_seconds() const { return ib_seconds_; }
   [[nodiscard]] const lbm::Fluid<L>& fluid() const { return fluid_; }
   [[nodiscard]] const lbm::UnitConverter& units() const { return units_; }
+  /// Nodes (one byte per storage node, set to 1) whose moments every step
+  /// must make besides the stencils': the ones a diagnostic reads each step
+  /// through velocity_where_needed() and density_where_needed().
+  std::vector<std::uint8_t>& always_needed() { return always_needed_; }
   /// The fluid's state arrays (checkpoints); the structure is the caller's.
   StateArrays state() { return fluid_.state(); }
   /// After the state arrays and the structure were read back: the step count
@@ -152,7 +160,7 @@ class LbmCoupling {
  private:
   void interpolate_velocity() {
     // The post-streaming Guo velocity (m + F/2)/rho of the last step.
-    interpolate(stencils_, fluid_.velocity(), velocity_);
+    interpolate(stencils_, fluid_.velocity_where_needed(), velocity_);
     velocity_ *= units_.velocity_to_physical(1.0);
   }
   void move_markers() { s_.position += units_.dt() * velocity_; }
@@ -161,11 +169,20 @@ class LbmCoupling {
     vpump::compute_forces(s_, force_);
   }
   void spread_forces() {
-    auto& f = fluid_.force();  // zeroed by the last step's macroscopic sweep (or still zero)
+    auto& f = fluid_.force();  // zero: cleared on the last step's stencils, never set elsewhere
     force_ *= units_.force_density_to_lattice(1.0);
-    spread(stencils_, force_, s_.measure, f);
+    // The spreading marks its nodes: the next step's interpolation reads the same ones.
+    needed_ = always_needed_;
+    spread(stencils_, force_, s_.measure, f, needed_.data());
   }
-  void lbm_step() { fluid_.step(lbm::Fluid<L>::ForceAfter::clear); }
+  // The moments everywhere, or only where the next step's interpolation and
+  // the diagnostics read them; the force, nonzero on the stencils only, is
+  // cleared there. The fluid makes the rest when asked.
+  void lbm_step(bool full_moments) {
+    constexpr auto clear = lbm::Fluid<L>::ForceAfter::clear;
+    if (full_moments) fluid_.step(clear);
+    else fluid_.step(clear, needed_);
+  }
 
   Structure<D>& s_;
   lbm::UnitConverter units_;
@@ -173,6 +190,7 @@ class LbmCoupling {
   TargetUpdate<D> drive_;
   lbm::Fluid<L> fluid_;
   Stencils<D> stencils_;
+  std::vector<std::uint8_t> always_needed_, needed_;
   Points<D> velocity_, force_;
   detail::OverlapTuner tuner_;
   long steps_ = 0;

@@ -8,9 +8,12 @@
 #include <chrono>
 #include <cmath>
 #include <csignal>
+#include <cstdint>
+#include <cstring>
 #include <filesystem>
 #include <map>
 #include <sstream>
+#include <stdexcept>
 #include <fmt/format.h>
 #include <iostream>
 #include <memory>
@@ -164,6 +167,13 @@ struct Tank2DCase {
     return fmt::format("tank2d {}x{}, h = {:.6g} cm, {} markers, {} pumped", m.grid.cells[0], m.grid.cells[1], m.grid.h,
                        m.structure.size(), m.pump.pumped_points());
   }
+  /// Sets mask[i] = 1 at every node measure() reads on node fields (no
+  /// offsets, the LBM's): the two columns around the section, whatever the walls do.
+  void mark_section_nodes(const Grid<2>& g, std::vector<std::uint8_t>& mask) const {
+    const int i0 = static_cast<int>(std::floor(m.section.x / g.h));
+    for (int i : {g.wrap(i0, 0), g.wrap(i0 + 1, 0)})
+      for (int j = 0; j < g.cells[1]; ++j) mask[g.index(i, j)] = 1;
+  }
   Measured measure(const Points<2>& X, const Grid<2>& g, const double* u, const double* p,
                    const std::array<double, 2>& u_offset, const std::array<double, 2>& p_offset) const {
     const SectionSample s = measure_section(m.section, X, g, u, p, SectionLayout{u_offset, p_offset});
@@ -231,6 +241,15 @@ struct Loop3DCase {
     return fmt::format("loop3d {}x{}x{}, h = {:.6g} cm, {} markers ({} rings of {}), {} pumped on y in [{:.4g}, {:.4g}]",
                        m.grid.cells[0], m.grid.cells[1], m.grid.cells[2], m.grid.h, m.structure.size(), m.rings,
                        m.ring_points, m.pump.pumped_points(), m.pump.y_start(), m.pump.y_end());
+  }
+  /// As Tank2DCase's: the four planes of y nodes the disk's tricubic samples read.
+  void mark_section_nodes(const Grid<3>& g, std::vector<std::uint8_t>& mask) const {
+    const int j0 = static_cast<int>(std::floor(m.section.y / g.h));
+    for (int b = -1; b <= 2; ++b) {
+      const int j = g.wrap(j0 + b, 1);
+      for (int k = 0; k < g.cells[2]; ++k)
+        for (int i = 0; i < g.cells[0]; ++i) mask[g.index(i, j, k)] = 1;
+    }
   }
   Measured measure(const Points<3>& X, const Grid<3>& g, const double* u, const double* p,
                    const std::array<double, 3>& u_offset, const std::array<double, 3>& p_offset) const {
@@ -396,20 +415,40 @@ class LbmSolver {
         collision_(collision_params(c)),
         units_(model.grid().h, lbm_dt(c, s, model.grid().h, u_ref_), s.viscosity / s.density, s.density),
         coupling_(model.structure(), model.grid(), units_, collision_, s.kernel, model.drive()),
-        mass0_(coupling_.fluid().total_mass()) {}
+        mass0_(coupling_.fluid().total_mass()) {
+    model.mark_section_nodes(model.grid(), coupling_.always_needed());
+  }
 
   [[nodiscard]] double dt() const { return units_.dt(); }
-  void step() { coupling_.step(); }
+  /// One step; `fields`: whether anything but section() reads the fields after it.
+  void step(bool fields) {
+    coupling_.step(fields);
+    partial_ = !fields;
+  }
   [[nodiscard]] double time() const { return coupling_.time(); }
   [[nodiscard]] double ib_seconds() const { return coupling_.ib_seconds(); }
   [[nodiscard]] std::string describe() const {
     return fmt::format("collision {}; {}", lbm::collision_name(collision_.kind), units_.report(u_ref_));
   }
 
-  /// Q and P at the model's section, in physical units (node fields).
+  /// Q and P at the model's section, in physical units (node fields), from
+  /// the moments the step made where needed (Case::mark_section_nodes). After
+  /// the first such step and then every kVerifyEvery steps, the section is
+  /// measured again on the completed fields: the two must agree to the bit,
+  /// or the section read a node it did not mark (an internal error).
   [[nodiscard]] Measured section(const Case& model, const Points<D>& X) const {
     const auto& f = coupling_.fluid();
-    Measured s = model.measure(X, f.grid(), f.velocity().component(Case::flux_axis), f.density().component(0), {}, {});
+    Measured s = model.measure(X, f.grid(), f.velocity_where_needed().component(Case::flux_axis),
+                               f.density_where_needed().component(0), {}, {});
+    if (partial_ && coupling_.steps_done() >= next_verify_) {
+      next_verify_ = coupling_.steps_done() + kVerifyEvery;
+      const Measured full =
+          model.measure(X, f.grid(), f.velocity().component(Case::flux_axis), f.density().component(0), {}, {});
+      if (std::memcmp(&full, &s, sizeof s) != 0)
+        throw std::logic_error(fmt::format("internal error at t = {:.6g} s: the section read a node whose moments the "
+                                           "step did not make (flux {} against {} on the complete fields)",
+                                           time(), s.flux, full.flux));
+    }
     s.flux = units_.velocity_to_physical(s.flux);
     s.pressure = units_.pressure_to_physical(s.pressure);  // affine in the density: the mean maps to the mean
     return s;
@@ -438,9 +477,11 @@ class LbmSolver {
     const auto& f = coupling_.fluid();
     const auto& g = f.grid();
     const double vscale = units_.velocity_to_physical(1.0);
+    const auto& u = f.velocity();
+    const auto& rho = f.density();
     for (std::size_t i = 0; i < g.storage_size(); ++i) {
-      for (int d = 0; d < D; ++d) s.u.component(d)[i] = f.velocity().component(d)[i] * vscale;
-      s.p.component(0)[i] = units_.pressure_to_physical(f.density().component(0)[i]);
+      for (int d = 0; d < D; ++d) s.u.component(d)[i] = u.component(d)[i] * vscale;
+      s.p.component(0)[i] = units_.pressure_to_physical(rho.component(0)[i]);
     }
   }
   void summarize(nlohmann::json& j) const {
@@ -493,6 +534,9 @@ class LbmSolver {
   lbm::UnitConverter units_;
   LbmCoupling<typename Case::Lattice> coupling_;
   double mass0_;
+  static constexpr long kVerifyEvery = 1000;
+  bool partial_ = false;          // the last step made the moments where needed only
+  mutable long next_verify_ = 0;  // section()'s next check of that
   double max_mach_ = 0.0, max_mass_drift_ = 0.0;
 };
 
@@ -512,7 +556,7 @@ class SpectralSolver {
         node_p_(model.grid()) {}
 
   [[nodiscard]] double dt() const { return coupling_.fluid().dt(); }
-  void step() {
+  void step(bool /*fields: the spectral fluid always has them*/) {
     coupling_.step();
     nodes_valid_ = false;
   }
@@ -1008,7 +1052,15 @@ int run_case(Config& config, const RunOptions& options, Clock::time_point wall0)
                                    Solver::program, summary["signal"].get<std::string>(), solver.time(), checkpoint_note);
         return 128 + sig;
       }
-      solver.step();
+      // Whether anything below reads the whole fields after this step (the
+      // LBM then makes its moments everywhere; else where needed, and the
+      // rest only if asked for after all, as by a signal's snapshot).
+      const bool loop_step = all_sections > 0 && loop_periods > 0 && n % loop_every == 0;
+      const bool fields_read = n == steps || n % settings.check_interval == 0 ||
+                               (named > 0 && n % sample_every == 0) || loop_step ||
+                               (field_every > 0 && n % field_every == 0) ||
+                               (checkpoint_every > 0 && n % checkpoint_every == 0);
+      solver.step(fields_read);
       const Measured s = solver.section(model, X);
       if (!std::isfinite(s.flux) || !std::isfinite(s.pressure))
         throw NumericalError(fmt::format("t = {:.6g} s: the flux or pressure at the section is not finite", solver.time()));

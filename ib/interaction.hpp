@@ -19,6 +19,8 @@
 #include <algorithm>
 #include <array>
 #include <cmath>
+#include <cstdint>
+#include <cstring>
 #include <vector>
 
 #include "core/grid.hpp"
@@ -254,10 +256,11 @@ void for_each_marker_coloured(const Stencils<D>& stencils, SpreadOne&& spread_on
   }
 }
 
-/// Spreads marker k's force density F(:, k) measure(k) / h^D onto the D components f.
+/// Spreads marker k's force density F(:, k) measure(k) / h^D onto the D
+/// components f; with `mark`, also sets mark[i] = 1 at every node i written.
 template <int D>
 inline void spread_marker(const Stencils<D>& stencils, const Points<D>& F, const Eigen::VectorXd& measure,
-                          double inv_hd, const std::array<double*, D>& f, std::size_t k) {
+                          double inv_hd, const std::array<double*, D>& f, std::size_t k, std::uint8_t* mark) {
   std::array<double, D> amount{};
   for (int d = 0; d < D; ++d) amount[d] = F(d, k) * measure(k) * inv_hd;
   if (stencils.contiguous_rows(k)) {
@@ -266,11 +269,16 @@ inline void spread_marker(const Stencils<D>& stencils, const Points<D>& F, const
     stencils.for_each_row(k, [&](std::size_t base, double wy, double wz) {
       const Row4 w = D == 2 ? wx * wy : (wx * wy) * wz;
       for (int d = 0; d < D; ++d) store_row(f[d] + base, load_row(f[d] + base) + w * amount[d]);
+      if (mark) {
+        constexpr std::uint32_t ones = 0x01010101u;
+        std::memcpy(mark + base, &ones, sizeof ones);
+      }
     });
     return;
   }
   stencils.for_each_node(k, [&](std::size_t idx, double w) {
     for (int d = 0; d < D; ++d) f[d][idx] += w * amount[d];
+    if (mark) mark[idx] = 1;
   });
 }
 
@@ -281,12 +289,17 @@ std::array<double*, D> components(VectorField<D>& field) {
   return f;
 }
 
-/// Adds the spread force density of F (force per unit measure) to `force`, coloured and parallel.
+/// Adds the spread force density of F (force per unit measure) to `force`,
+/// coloured and parallel. With `mark` (one byte per storage node), sets
+/// mark[i] = 1 at every node of every stencil: where the spreading writes and
+/// the interpolation with the same stencils reads (race-free: the colouring).
 template <int D>
-void spread(const Stencils<D>& stencils, const Points<D>& F, const Eigen::VectorXd& measure, VectorField<D>& force) {
+void spread(const Stencils<D>& stencils, const Points<D>& F, const Eigen::VectorXd& measure, VectorField<D>& force,
+            std::uint8_t* mark = nullptr) {
   const double inv_hd = 1.0 / std::pow(force.grid().h, D);
   const auto f = components(force);
-  for_each_marker_coloured(stencils, [&](std::size_t k) { spread_marker<D>(stencils, F, measure, inv_hd, f, k); });
+  for_each_marker_coloured(stencils,
+                           [&](std::size_t k) { spread_marker<D>(stencils, F, measure, inv_hd, f, k, mark); });
 }
 
 /// The plain serial spreading, markers in index order: the oracle of `spread`.
@@ -295,7 +308,7 @@ void spread_reference(const Stencils<D>& stencils, const Points<D>& F, const Eig
                       VectorField<D>& force) {
   const double inv_hd = 1.0 / std::pow(force.grid().h, D);
   const auto f = components(force);
-  for (std::size_t k = 0; k < stencils.size(); ++k) spread_marker<D>(stencils, F, measure, inv_hd, f, k);
+  for (std::size_t k = 0; k < stencils.size(); ++k) spread_marker<D>(stencils, F, measure, inv_hd, f, k, nullptr);
 }
 
 /// U_k = sum_x u(x) delta_h(x - X_k) h^D for every marker.

@@ -7,6 +7,8 @@
 #include <omp.h>
 
 #include <cmath>
+#include <cstdint>
+#include <stdexcept>
 #include <type_traits>
 
 #include "core/error.hpp"
@@ -73,6 +75,13 @@ S* Fluid<L>::populations() {
   else return f_.data();
 }
 
+template <class L>
+template <class S>
+const S* Fluid<L>::populations() const {
+  if constexpr (std::is_same_v<S, float>) return f32_.data();
+  else return f_.data();
+}
+
 namespace {
 /// Population q of a block (T = double or a vector) stored as S at p: f_q
 /// itself (double storage), or f_q - w_q rounded to float (single storage,
@@ -111,6 +120,7 @@ void Fluid<L>::narrow_from_double() {
 
 template <class L>
 StateArrays Fluid<L>::state() {
+  complete_macroscopic();
   normalize_layout();
   if (collision_.precision == Precision::single) widen_into_double();
   return {{"populations", f_.data(), f_.size()},
@@ -121,6 +131,7 @@ StateArrays Fluid<L>::state() {
 template <class L>
 void Fluid<L>::state_restored() {
   swapped_ = false;
+  partial_ = false;
   if (collision_.precision == Precision::single) narrow_from_double();
 }
 
@@ -344,7 +355,7 @@ __attribute__((flatten)) void Fluid<L>::aa_step_with(const C& collision) {
 // the thread count.
 template <class L>
 template <bool odd, bool clear_force, class S, class C>
-__attribute__((flatten)) void Fluid<L>::fused_step_with(const C& collision) {
+__attribute__((flatten)) void Fluid<L>::fused_step_with(const C& collision, const std::uint8_t* needed) {
   const Extent<D> e(grid_);
   const int units = D == 2 ? e.ny : e.nz;
   const int rows_per_unit = D == 2 ? 1 : e.ny;
@@ -353,7 +364,7 @@ __attribute__((flatten)) void Fluid<L>::fused_step_with(const C& collision) {
     for (int r = 0; r < rows_per_unit; ++r) aa_row<odd, S>(collision, unit * rows_per_unit + r);
   };
   auto moments = [&](int unit) __attribute__((always_inline)) {
-    for (int r = 0; r < rows_per_unit; ++r) macroscopic_row<!odd, clear_force, S>(unit * rows_per_unit + r);
+    for (int r = 0; r < rows_per_unit; ++r) macroscopic_row<!odd, clear_force, false, S>(unit * rows_per_unit + r, needed);
   };
 #pragma omp parallel
   {
@@ -373,21 +384,57 @@ __attribute__((flatten)) void Fluid<L>::fused_step_with(const C& collision) {
 
 template <class L>
 template <class S, class C>
-void Fluid<L>::step_with(const C& collision, ForceAfter after) {
+void Fluid<L>::step_with(const C& collision, ForceAfter after, const std::uint8_t* needed) {
   const bool clear = after == ForceAfter::clear;
-  if (swapped_) clear ? fused_step_with<true, true, S>(collision) : fused_step_with<true, false, S>(collision);
-  else clear ? fused_step_with<false, true, S>(collision) : fused_step_with<false, false, S>(collision);
+  if (swapped_)
+    clear ? fused_step_with<true, true, S>(collision, needed) : fused_step_with<true, false, S>(collision, needed);
+  else clear ? fused_step_with<false, true, S>(collision, needed) : fused_step_with<false, false, S>(collision, needed);
+}
+
+template <class L>
+void Fluid<L>::step_where(ForceAfter after, const std::uint8_t* needed) {
+  with_storage([&]<class S>() {
+    switch (collision_.kind) {
+      case CollisionKind::bgk: step_with<S>(node::BGK{collision_.tau}, after, needed); break;
+      case CollisionKind::trt: step_with<S>(node::TRT{collision_.tau, collision_.trt_magic}, after, needed); break;
+      case CollisionKind::regularized: step_with<S>(node::Regularized{collision_.tau}, after, needed); break;
+    }
+  });
 }
 
 template <class L>
 void Fluid<L>::step(ForceAfter after) {
-  with_storage([&]<class S>() {
-    switch (collision_.kind) {
-      case CollisionKind::bgk: step_with<S>(node::BGK{collision_.tau}, after); break;
-      case CollisionKind::trt: step_with<S>(node::TRT{collision_.tau, collision_.trt_magic}, after); break;
-      case CollisionKind::regularized: step_with<S>(node::Regularized{collision_.tau}, after); break;
-    }
-  });
+  step_where(after, nullptr);
+  partial_ = false;
+}
+
+template <class L>
+void Fluid<L>::step(ForceAfter after, const std::vector<std::uint8_t>& needed) {
+  if (needed.size() != grid_.storage_size())
+    throw std::invalid_argument("Fluid::step: the needed-node flags must have one byte per storage node");
+  step_where(after, needed.data());
+  need_ = needed;
+  partial_ = true;
+}
+
+template <class L>
+void Fluid<L>::complete_macroscopic() const {
+  if (!partial_) return;
+  // A cache fill: complete_from writes rho_ and u_ only, which are mutable.
+  Fluid& self = const_cast<Fluid&>(*this);
+  const bool single = collision_.precision == Precision::single;
+  if (swapped_) single ? self.complete_from<true, float>() : self.complete_from<true, double>();
+  else single ? self.complete_from<false, float>() : self.complete_from<false, double>();
+  partial_ = false;
+}
+
+template <class L>
+template <bool swapped, class S>
+__attribute__((flatten)) void Fluid<L>::complete_from() {
+  const Extent<D> e(grid_);
+  const int rows = e.ny * e.nz;
+#pragma omp parallel for schedule(static)
+  for (int row = 0; row < rows; ++row) macroscopic_row<swapped, false, true, S>(row, need_.data());
 }
 
 template <class L>
@@ -441,6 +488,7 @@ void Fluid<L>::collide_stream() {
 
 template <class L>
 void Fluid<L>::update_macroscopic(ForceAfter after) {
+  partial_ = false;
   const bool clear = after == ForceAfter::clear;
   with_storage([&]<class S>() {
     if (swapped_) clear ? macroscopic_from<true, true, S>() : macroscopic_from<true, false, S>();
@@ -448,13 +496,44 @@ void Fluid<L>::update_macroscopic(ForceAfter after) {
   });
 }
 
+namespace {
+/// Whether any (all) of the n bytes at p is set, n = 1, 4 or 8 (a block of the sweep).
+template <int n>
+inline __attribute__((always_inline)) bool any_set(const std::uint8_t* p) {
+  if constexpr (n == 1) {
+    return *p != 0;
+  } else {
+    using Word = std::conditional_t<n == 8, std::uint64_t, std::uint32_t>;
+    static_assert(n == sizeof(Word));
+    Word w;
+    __builtin_memcpy(&w, p, n);
+    return w != 0;
+  }
+}
+template <int n>
+inline __attribute__((always_inline)) bool all_set(const std::uint8_t* p) {
+  bool all = true;
+  for (int l = 0; l < n; ++l) all = all && p[l] != 0;
+  return all;
+}
+/// Lane l of a block (the value itself for one double).
+template <class T>
+inline __attribute__((always_inline)) double lane(const T& v, int l) {
+  if constexpr (node::kLanes<T> == 1) return v;
+  else return v[l];
+}
+}  // namespace
+
 // rho and the Guo velocity from the post-streaming populations, read where
 // the layout keeps them: slot q of x (natural), or slot opp(q) of x - c_q
 // (after an even AA step). The sums are the plain ones minus the products
-// with zero, in the same order, so the values are the same to the bit.
+// with zero, in the same order, so the values are the same to the bit; and
+// the same whether a node is done in a vector block or alone (the lanes are
+// independent, and the kernels are compiled without contraction).
 template <class L>
-template <bool swapped, bool clear_force, class S>
-inline __attribute__((always_inline)) void Fluid<L>::macroscopic_row(int row) {
+template <bool swapped, bool clear_force, bool rest, class S>
+inline __attribute__((always_inline)) void Fluid<L>::macroscopic_row(int row, const std::uint8_t* needed) {
+  static_assert(!(rest && clear_force), "completing the moments leaves the force alone");
   const Extent<D> e(grid_);
   const int j = row % e.ny, k = row / e.ny;
   const std::size_t base = grid_.index(0, j, k);
@@ -475,9 +554,27 @@ inline __attribute__((always_inline)) void Fluid<L>::macroscopic_row(int row) {
   }
   constexpr auto dx = [](int q) { return swapped ? -L::c[q][0] : 0; };
   walk_row<node::kWideLanes<L>>(e.nx, [&]<class T>(int i) __attribute__((always_inline)) {
+    constexpr int lanes = node::kLanes<T>;
+    const std::uint8_t* need = needed ? needed + base + i : nullptr;
     std::array<T, Q> fq;
     node::Moments<T> m;
-    load_block<L>(grid_, in, dx, force, base, i, fq, m);
+    if constexpr (rest) {
+      // The nodes a step left out: their force was zero in that step.
+      if (all_set<lanes>(need)) return;
+      node::unroll<Q>([&](auto q) { fq[q] = load_population<L, q, T>(in[q] + x_at<T>(grid_, i, dx(q))); });
+      node::moments<L>(fq, std::array<T, 3>{}, m);
+      if (any_set<lanes>(need)) {  // a block of both kinds: the left-out lanes only
+        for (int l = 0; l < lanes; ++l)
+          if (!need[l]) {
+            rho_out[base + i + l] = lane(m.rho, l);
+            for (int d = 0; d < D; ++d) u[d][base + i + l] = lane(m.u[d], l);
+          }
+        return;
+      }
+    } else {
+      if (need && !any_set<lanes>(need)) return;
+      load_block<L>(grid_, in, dx, force, base, i, fq, m);
+    }
     __builtin_memcpy(rho_out + base + i, &m.rho, sizeof(T));
     for (int d = 0; d < D; ++d) __builtin_memcpy(u[d] + base + i, &m.u[d], sizeof(T));
     if constexpr (clear_force) {
@@ -493,11 +590,12 @@ __attribute__((flatten)) void Fluid<L>::macroscopic_from() {
   const Extent<D> e(grid_);
   const int rows = e.ny * e.nz;
 #pragma omp parallel for schedule(static)
-  for (int row = 0; row < rows; ++row) macroscopic_row<swapped, clear_force, S>(row);
+  for (int row = 0; row < rows; ++row) macroscopic_row<swapped, clear_force, false, S>(row, nullptr);
 }
 
 template <class L>
 double Fluid<L>::total_mass() const {
+  complete_macroscopic();
   // Row sums in parallel, then a serial sum of the rows: a fixed order.
   const Extent<D> e(grid_);
   const int rows = e.ny * e.nz;
@@ -517,6 +615,7 @@ double Fluid<L>::total_mass() const {
 
 template <class L>
 double Fluid<L>::max_speed() const {
+  complete_macroscopic();
   const Extent<D> e(grid_);
   const int rows = e.ny * e.nz;
   double vmax = 0.0;

@@ -15,6 +15,7 @@
 // sweep, from that, leaves the natural layout again. Everything outside the
 // class sees the natural layout: state() and the plain kernel restore it first.
 #include <array>
+#include <cstdint>
 #include <string>
 #include <vector>
 
@@ -91,9 +92,31 @@ class Fluid {
   /// collide_stream() then update_macroscopic(after), fused into one pass
   /// over memory (see fused_step_with); the same bits.
   void step(ForceAfter after = ForceAfter::keep);
+  /// The same step, with rho and u made only where `needed` (one byte per
+  /// storage node, 1 where wanted, else 0; the IB's stencils and the sampled
+  /// sections), in blocks of the sweep's vectors, and the force cleared there
+  /// (with ForceAfter::clear). The force must be zero at every node not
+  /// needed (spreading writes only the stencils' nodes). The other nodes'
+  /// moments are made when first asked for (density(), velocity(),
+  /// max_speed(), total_mass(), state()), with the zero force they had in
+  /// the step: the same bits as step(after), node for node, whenever made.
+  void step(ForceAfter after, const std::vector<std::uint8_t>& needed);
+  /// Makes the moments a step(after, needed) left out (a no-op otherwise).
+  void complete_macroscopic() const;
 
-  [[nodiscard]] const ScalarField<D>& density() const { return rho_; }
-  [[nodiscard]] const VectorField<D>& velocity() const { return u_; }
+  /// rho and the Guo velocity of the last step, at every node (completed first if need be).
+  [[nodiscard]] const ScalarField<D>& density() const {
+    if (partial_) complete_macroscopic();
+    return rho_;
+  }
+  [[nodiscard]] const VectorField<D>& velocity() const {
+    if (partial_) complete_macroscopic();
+    return u_;
+  }
+  /// The same without completing them: valid at the nodes the last step
+  /// needed (everywhere after a full step). For the IB, which reads its stencils only.
+  [[nodiscard]] const ScalarField<D>& density_where_needed() const { return rho_; }
+  [[nodiscard]] const VectorField<D>& velocity_where_needed() const { return u_; }
   [[nodiscard]] const Grid<D>& grid() const { return grid_; }
   [[nodiscard]] const CollisionParams& collision() const { return collision_; }
   /// sum of rho over the nodes (lattice units), summed in a fixed order.
@@ -119,6 +142,8 @@ class Fluid {
   /// The population array of storage type S (f_ or f32_).
   template <class S>
   S* populations();
+  template <class S>
+  const S* populations() const;
   template <class S, class C>
   void collide_stream_with(const C& collision);
   template <bool odd, class S, class C>
@@ -126,11 +151,17 @@ class Fluid {
   template <bool odd, class S, class C>
   void aa_row(const C& collision, int row);
   template <bool odd, bool clear_force, class S, class C>
-  void fused_step_with(const C& collision);
+  void fused_step_with(const C& collision, const std::uint8_t* needed);
   template <class S, class C>
-  void step_with(const C& collision, ForceAfter after);
-  template <bool swapped, bool clear_force, class S>
-  void macroscopic_row(int row);
+  void step_with(const C& collision, ForceAfter after, const std::uint8_t* needed);
+  void step_where(ForceAfter after, const std::uint8_t* needed);
+  /// rest = false: the moments of row `row` (and the force cleared) at every
+  /// node, or with `needed` at the blocks holding a needed node; rest = true:
+  /// at the nodes not needed, with a zero force.
+  template <bool swapped, bool clear_force, bool rest, class S>
+  void macroscopic_row(int row, const std::uint8_t* needed);
+  template <bool swapped, class S>
+  void complete_from();
   template <bool swapped, bool clear_force, class S>
   void macroscopic_from();
   template <class S>
@@ -156,8 +187,12 @@ class Fluid {
   std::vector<double> f_next_;  // the plain kernel's destination, allocated on its first use
   bool swapped_ = false;        // the AA layout of f_ (see the top of this file)
   VectorField<D> force_;
-  ScalarField<D> rho_;
-  VectorField<D> u_;
+  // The moments are a cache of the populations: complete_macroscopic(), a
+  // const read, may fill in the nodes a step left out (partial_, need_).
+  mutable ScalarField<D> rho_;
+  mutable VectorField<D> u_;
+  mutable bool partial_ = false;
+  std::vector<std::uint8_t> need_;  // the last step's `needed`, while partial_
 };
 
 extern template class Fluid<D2Q9>;

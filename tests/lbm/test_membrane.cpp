@@ -4,6 +4,7 @@
 
 #include <cmath>
 #include <cstdio>
+#include <cstring>
 #include <numbers>
 
 #include "apps/coupling.hpp"
@@ -139,4 +140,27 @@ TEST(MembraneSpectral, EllipseRelaxesAndAgreesWithTheLbm) {
   // and they did move: the gap is small against the distance travelled.
   const double travelled = (lb.at_one_second - membrane(h).position).colwise().norm().maxCoeff();
   EXPECT_GT(travelled, 2 * h);
+}
+
+// The coupling's steps that make the moments only where the IB (and
+// always_needed()) reads them move the markers exactly as the full steps do:
+// the stencils it marks while spreading are the ones the next interpolation
+// reads. The fields, completed, are the full steps' too.
+TEST(LbmCoupling, StepsWithTheNeededMomentsOnlyGiveTheSameBits) {
+  const Grid<2> g = unit_box(64);
+  const lbm::UnitConverter units(g.h, g.h * g.h / (6.0 * mu), mu, 1.0);
+  Structure<2> a = membrane(g.h), b = membrane(g.h);
+  const lbm::CollisionParams params{lbm::CollisionKind::regularized, 1.0, 3.0 / 16};
+  LbmCoupling<lbm::D2Q9> full(a, g, units, params, make_kernel("cosine4"), {});
+  LbmCoupling<lbm::D2Q9> needed(b, g, units, params, make_kernel("cosine4"), {});
+  for (int n = 1; n <= 300; ++n) {
+    full.step(true);
+    needed.step(n % 7 == 0);  // now and then a full step, as at the runs' checks
+  }
+  EXPECT_GT((a.position - membrane(g.h).position).cwiseAbs().maxCoeff(), 1e-3 * g.h);  // the markers did move
+  EXPECT_EQ(std::memcmp(a.position.data(), b.position.data(), sizeof(double) * a.position.size()), 0);
+  for (int d = 0; d < 2; ++d)
+    EXPECT_EQ(std::memcmp(full.fluid().velocity().component(d), needed.fluid().velocity().component(d),
+                          sizeof(double) * g.storage_size()),
+              0);
 }

@@ -18,7 +18,9 @@
 //                  populations, whose bound is twice the double one; and
 //                  the sweep on a grid that fits in the last-level cache
 //                  (d2q9 256x128, d3q19 64x32x16), the node code's in-core
-//                  ceiling.
+//                  ceiling; and <kernel> = needed on the models' grids: the
+//                  step that makes the moments only at the nodes of the
+//                  model's IB stencils, as the runs do between their checks.
 //  - ib/<model>:   stencil update, spreading and interpolation on the model's
 //                  own structure and grid, ns per marker.
 //  - spectral/<model>: one midpoint step against the 4 D FFTs it performs.
@@ -110,15 +112,29 @@ void update_in_place(benchmark::State& state) {
   state.counters["gbs"] = benchmark::Counter(2.0 * Q * 8.0 * n * state.iterations() / 1e9, benchmark::Counter::kIsRate);
 }
 
-enum class LbmCase { fast, plain, sweep };
+enum class LbmCase { fast, plain, sweep, needed };
+
+/// One byte per node of `grid`, 1 at the nodes of the model's IB stencils
+/// (what a run's partial step makes the moments at, the sections' few
+/// columns aside), marked as the coupling marks them: by the spreading.
+template <int D>
+std::vector<std::uint8_t> model_stencil_nodes(const Grid<D>& grid);
 
 template <class L>
 void lbm_step(benchmark::State& state, Grid<L::D> grid, LbmCase kind, lbm::Precision precision) {
   omp_set_num_threads(static_cast<int>(state.range(0)));
   lbm::Fluid<L> fluid(grid, {lbm::CollisionKind::regularized, 0.51, 3.0 / 16, precision});
+  const std::vector<std::uint8_t> needed =
+      kind == LbmCase::needed ? model_stencil_nodes(grid) : std::vector<std::uint8_t>{};
+  if (kind == LbmCase::needed) {
+    std::size_t count = 0;
+    for (auto b : needed) count += b;
+    state.counters["needed_fraction"] = static_cast<double>(count) / static_cast<double>(grid.size());
+  }
   auto one = [&] {
     switch (kind) {
-      case LbmCase::fast: fluid.step(); break;  // the fused step, as the runs use it
+      case LbmCase::fast: fluid.step(); break;  // the fused step, as the runs use it at their checks
+      case LbmCase::needed: fluid.step(lbm::Fluid<L>::ForceAfter::clear, needed); break;  // and between them
       case LbmCase::sweep: fluid.collide_stream(); break;
       case LbmCase::plain:
         fluid.collide_stream_reference();
@@ -145,6 +161,20 @@ IbCase<2> tank2d_case() {
 IbCase<3> loop3d_case() {
   Loop3D l = build_loop3d(Loop3DParams{});
   return {l.structure, l.grid};
+}
+
+template <int D>
+std::vector<std::uint8_t> model_stencil_nodes(const Grid<D>& grid) {
+  IbCase<D> c;
+  if constexpr (D == 2) c = tank2d_case();
+  else c = loop3d_case();
+  if (c.grid.cells != grid.cells) throw std::logic_error("vpump_bench: the needed-moments case runs on the model's grid");
+  const Stencils<D> st(make_kernel(KernelKind::cosine4), c.grid, c.s.position);
+  VectorField<D> scratch(c.grid);
+  std::vector<std::uint8_t> mark(c.grid.storage_size(), 0);
+  const Points<D> zero = Points<D>::Zero(D, c.s.position.cols());
+  spread(st, zero, c.s.measure, scratch, mark.data());
+  return mark;
 }
 
 /// part 0: stencils, 1: spread, 2: interpolate.
@@ -275,6 +305,13 @@ int main(int argc, char** argv) {
     reg(std::string("lbm/d3q19/32x128x64/") + k,
         [=](benchmark::State& s) { lbm_step<lbm::D3Q19>(s, grid3(32, 128, 64, h3), kind, precision); });
   }
+  // The models' step between their checks: the moments at the IB's nodes only.
+  reg("lbm/d2q9/512x128/needed", [=](benchmark::State& s) {
+    lbm_step<lbm::D2Q9>(s, grid2(512, 128, h2), LbmCase::needed, Precision::double_);
+  });
+  reg("lbm/d3q19/32x128x64/needed", [=](benchmark::State& s) {
+    lbm_step<lbm::D3Q19>(s, grid3(32, 128, 64, h3), LbmCase::needed, Precision::double_);
+  });
   // The sweep on grids that fit in the last-level cache: what the node code
   // reaches when memory is not the limit (its in-core ceiling).
   reg("lbm/d2q9/256x128/sweep",
@@ -337,6 +374,9 @@ int main(int argc, char** argv) {
       o["model_mlups_1thread"] = rate(model, step, T1);
     };
     storage_figures(j, "fast", "sweep", j["bound_mlups"].get<double>());
+    j["model_needed_mlups"] = get("lbm/" + lat + "/" + model + "/needed" + T, "mlups");
+    j["model_needed_mlups_1thread"] = get("lbm/" + lat + "/" + model + "/needed" + T1, "mlups");
+    j["model_needed_fraction"] = get("lbm/" + lat + "/" + model + "/needed" + T, "needed_fraction");
     j["in_cache_grid"] = small;
     j["in_cache_sweep_mlups"] = get("lbm/" + lat + "/" + small + "/sweep" + T, "mlups");
     j["in_cache_sweep_mlups_1thread"] = get("lbm/" + lat + "/" + small + "/sweep" + T1, "mlups");
@@ -392,6 +432,10 @@ int main(int argc, char** argv) {
     fmt::print("  {:<6} {:>12}      {:8.1f} MLUPS (the model's grid; 1 thread {:.1f})\n", lat,
                j["model_grid"].get<std::string>(), j["model_mlups"].get<double>(),
                j["model_mlups_1thread"].get<double>());
+    fmt::print("  {:<6} {:>12}      {:8.1f} MLUPS the moments at the model's IB nodes only ({:.0f}% of the nodes; "
+               "1 thread {:.1f}): its runs' steps between their checks\n",
+               lat, j["model_grid"].get<std::string>(), j["model_needed_mlups"].get<double>(),
+               100 * j["model_needed_fraction"].get<double>(), j["model_needed_mlups_1thread"].get<double>());
     const auto& s = j["single"];
     fmt::print("  {:<6} {:>12}      {:8.1f} MLUPS single precision ({:.0f}% of its bound {:.1f}; 1 thread {:.1f}); "
                "sweep alone {:.1f} ({:.0f}%); the model's grid {:.1f}\n",

@@ -553,6 +553,15 @@ inline __attribute__((always_inline)) void Fluid<L>::macroscopic_row(int row, co
     for (int q = 0; q < Q; ++q) in[q] = f + q * stride_ + base;
   }
   constexpr auto dx = [](int q) { return swapped ? -L::c[q][0] : 0; };
+  if (!rest && needed) {
+    // A row without a needed node is skipped whole. In 3D (rows of a few
+    // 4-node blocks) a row with one is made whole too: a branch per block
+    // mispredicted often enough to cost what it saved.
+    bool any = false;
+    for (int i = 0; i < e.nx && !any; ++i) any = needed[base + i] != 0;
+    if (!any) return;
+    if (D == 3) needed = nullptr;
+  }
   walk_row<node::kWideLanes<L>>(e.nx, [&]<class T>(int i) __attribute__((always_inline)) {
     constexpr int lanes = node::kLanes<T>;
     const std::uint8_t* need = needed ? needed + base + i : nullptr;

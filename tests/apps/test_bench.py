@@ -29,6 +29,9 @@ for lat, q in (("d2q9", 9), ("d3q19", 19)):
     for key in ("mlups", "mlups_1thread", "plain_mlups", "model_mlups", "model_mlups_1thread", "sweep_mlups",
                 "in_cache_sweep_mlups", "in_cache_sweep_mlups_1thread"):
         assert math.isfinite(b[key]) and b[key] > 0, (lat, key, b)
+    # the models' partial step: the moments at their IB stencils' nodes, a fraction of the grid
+    assert math.isfinite(b["model_needed_mlups"]) and b["model_needed_mlups"] > 0, b
+    assert 0.05 < b["model_needed_fraction"] < 0.5, b
     # single-precision populations: half the bytes, so twice the double bound
     s = b["single"]
     assert abs(s["bound_mlups"] - 2 * b["bound_mlups"]) < 1e-9 * s["bound_mlups"], s

@@ -23,7 +23,8 @@
 //                  model's IB stencils, as the runs do between their checks.
 //  - ib/<model>:   stencil update, spreading and interpolation on the model's
 //                  own structure and grid, ns per marker.
-//  - spectral/<model>: one midpoint step against the 4 D FFTs it performs.
+//  - spectral/<model>: one midpoint step against the 4 D FFTs it performs,
+//                  timed apart and (interleaved) by turns in one loop.
 // The table goes to stdout; --json prints the JSON instead (keys in
 // spec/interface.md: stream_triad_gbs, d2q9.mlups, d2q9.bound_mlups,
 // d3q19.mlups, d3q19.bound_mlups, ib.ns_per_marker, and more).
@@ -32,6 +33,7 @@
 #include <omp.h>
 
 #include <array>
+#include <chrono>
 #include <cmath>
 #include <complex>
 #include <cstdio>
@@ -201,42 +203,93 @@ void ib(benchmark::State& state, IbCase<D> (*make)(), int part) {
   state.counters["markers"] = markers;
 }
 
+/// A spectral fluid with a velocity to work on, as the step benchmarks use it.
 template <int D>
-void spectral_step(benchmark::State& state, Grid<D> grid) {
-  omp_set_num_threads(static_cast<int>(state.range(0)));
-  spectral::Fluid<D> fluid(grid, 1.0, 0.01, 0.0005);
-  VectorField<D> u(grid), f(grid);
-  for (int d = 0; d < D; ++d)
-    for (std::size_t i = 0; i < grid.storage_size(); ++i) u.component(d)[i] = std::sin(0.01 * i + d);
-  fluid.set_velocity(u);
-  for (auto _ : state) {
+struct SpectralCase {
+  spectral::Fluid<D> fluid;
+  VectorField<D> f;
+  explicit SpectralCase(const Grid<D>& grid) : fluid(grid, 1.0, 0.01, 0.0005), f(grid) {
+    VectorField<D> u(grid);
+    for (int d = 0; d < D; ++d)
+      for (std::size_t i = 0; i < grid.storage_size(); ++i) u.component(d)[i] = std::sin(0.01 * i + d);
+    fluid.set_velocity(u);
+  }
+  void step() {
     fluid.half_step(f);
     fluid.full_step(f);
   }
+};
+
+/// The FFTs of one spectral step: 2 stages x (D forward + D inverse), with
+/// plans made as the fluid makes its own, one component per thread.
+template <int D>
+class FftSet {
+ public:
+  explicit FftSet(const Grid<D>& grid)
+      : real_(D, std::vector<double>(grid.size(), 1.0)),
+        spec_(D, std::vector<std::complex<double>>(grid.size() / grid.cells[0] * (grid.cells[0] / 2 + 1))) {
+    std::array<int, D> dims{};
+    for (int d = 0; d < D; ++d) dims[d] = grid.cells[D - 1 - d];
+    const unsigned flags = FFTW_ESTIMATE | FFTW_UNALIGNED;
+    fwd_ = fftw_plan_dft_r2c(D, dims.data(), real_[0].data(), spectrum(0), flags);
+    inv_ = fftw_plan_dft_c2r(D, dims.data(), spectrum(0), real_[0].data(), flags);
+  }
+  FftSet(const FftSet&) = delete;
+  FftSet& operator=(const FftSet&) = delete;
+  ~FftSet() {
+    fftw_destroy_plan(fwd_);
+    fftw_destroy_plan(inv_);
+  }
+  void run() {
+    for (int stage = 0; stage < 2; ++stage) {
+#pragma omp parallel for schedule(static)
+      for (int d = 0; d < D; ++d) fftw_execute_dft_r2c(fwd_, real_[d].data(), spectrum(d));
+#pragma omp parallel for schedule(static)
+      for (int d = 0; d < D; ++d) fftw_execute_dft_c2r(inv_, spectrum(d), real_[d].data());
+    }
+  }
+
+ private:
+  fftw_complex* spectrum(int d) { return reinterpret_cast<fftw_complex*>(spec_[d].data()); }
+  std::vector<std::vector<double>> real_;
+  std::vector<std::vector<std::complex<double>>> spec_;
+  fftw_plan fwd_ = nullptr, inv_ = nullptr;
+};
+
+template <int D>
+void spectral_step(benchmark::State& state, Grid<D> grid) {
+  omp_set_num_threads(static_cast<int>(state.range(0)));
+  SpectralCase<D> c(grid);
+  for (auto _ : state) c.step();
 }
 
-/// The FFTs of one spectral step: 2 stages x (D forward + D inverse), the same plans.
 template <int D>
 void spectral_ffts(benchmark::State& state, Grid<D> grid) {
   omp_set_num_threads(static_cast<int>(state.range(0)));
-  std::array<int, D> dims{};
-  for (int d = 0; d < D; ++d) dims[d] = grid.cells[D - 1 - d];
-  const std::size_t modes = grid.size() / grid.cells[0] * (grid.cells[0] / 2 + 1);
-  std::vector<std::vector<double>> real(D, std::vector<double>(grid.size(), 1.0));
-  std::vector<std::vector<std::complex<double>>> spec(D, std::vector<std::complex<double>>(modes));
-  const unsigned flags = FFTW_ESTIMATE | FFTW_UNALIGNED;
-  fftw_plan fwd = fftw_plan_dft_r2c(D, dims.data(), real[0].data(), reinterpret_cast<fftw_complex*>(spec[0].data()), flags);
-  fftw_plan inv = fftw_plan_dft_c2r(D, dims.data(), reinterpret_cast<fftw_complex*>(spec[0].data()), real[0].data(), flags);
+  FftSet<D> ffts(grid);
+  for (auto _ : state) ffts.run();
+}
+
+/// A step and its FFTs by turns in one loop, each timed: their ratio from
+/// sums over the same stretch of time, so that the machine's drifting speed
+/// (15-25% within an hour on the project's VM) enters both alike.
+template <int D>
+void spectral_interleaved(benchmark::State& state, Grid<D> grid) {
+  omp_set_num_threads(static_cast<int>(state.range(0)));
+  SpectralCase<D> c(grid);
+  FftSet<D> ffts(grid);
+  double step_s = 0.0, ffts_s = 0.0;
+  using clock = std::chrono::steady_clock;
   for (auto _ : state) {
-    for (int stage = 0; stage < 2; ++stage) {
-#pragma omp parallel for schedule(static)
-      for (int d = 0; d < D; ++d) fftw_execute_dft_r2c(fwd, real[d].data(), reinterpret_cast<fftw_complex*>(spec[d].data()));
-#pragma omp parallel for schedule(static)
-      for (int d = 0; d < D; ++d) fftw_execute_dft_c2r(inv, reinterpret_cast<fftw_complex*>(spec[d].data()), real[d].data());
-    }
+    const auto t0 = clock::now();
+    c.step();
+    const auto t1 = clock::now();
+    ffts.run();
+    const auto t2 = clock::now();
+    step_s += std::chrono::duration<double>(t1 - t0).count();
+    ffts_s += std::chrono::duration<double>(t2 - t1).count();
   }
-  fftw_destroy_plan(fwd);
-  fftw_destroy_plan(inv);
+  state.counters["step_over_ffts"] = step_s / ffts_s;
 }
 
 Grid<2> grid2(int nx, int ny, double h) {
@@ -327,6 +380,8 @@ int main(int argc, char** argv) {
   reg("spectral/tank2d/ffts", [=](benchmark::State& s) { spectral_ffts<2>(s, grid2(512, 128, h2)); });
   reg("spectral/loop3d/step", [=](benchmark::State& s) { spectral_step<3>(s, grid3(32, 128, 64, h3)); });
   reg("spectral/loop3d/ffts", [=](benchmark::State& s) { spectral_ffts<3>(s, grid3(32, 128, 64, h3)); });
+  reg("spectral/tank2d/interleaved", [=](benchmark::State& s) { spectral_interleaved<2>(s, grid2(512, 128, h2)); });
+  reg("spectral/loop3d/interleaved", [=](benchmark::State& s) { spectral_interleaved<3>(s, grid3(32, 128, 64, h3)); });
 
   std::fprintf(stderr, "vpump_bench: %d thread(s) at most; wall time per iteration:\n", tmax);
   Collector collector;
@@ -404,6 +459,7 @@ int main(int argc, char** argv) {
       s["step_ms" + suffix] = step;
       s["ffts_ms" + suffix] = ffts;
       s["step_over_ffts" + suffix] = step / ffts;
+      s["step_over_ffts_interleaved" + suffix] = get("spectral/" + model + "/interleaved" + at, "step_over_ffts");
     }
   }
   // The headline: spreading plus interpolation plus stencils per marker, tank2d.
@@ -451,10 +507,12 @@ int main(int argc, char** argv) {
                j["spread_ns_per_marker"].get<double>(), j["interpolate_ns_per_marker"].get<double>(),
                j["ns_per_marker"].get<double>(), j["ns_per_marker_1thread"].get<double>());
     const auto& s = out["spectral"][model];
-    fmt::print("  spectral {:<7} step {:7.2f} ms, its FFTs {:7.2f} ms: {:.2f}x (1 thread {:.2f} ms, {:.2f} ms: {:.2f}x)\n",
+    fmt::print("  spectral {:<7} step {:7.2f} ms, its FFTs {:7.2f} ms: {:.2f}x (1 thread {:.2f} ms, {:.2f} ms: {:.2f}x); "
+               "timed by turns in one loop {:.2f}x (1 thread {:.2f}x)\n",
                model, s["step_ms"].get<double>(), s["ffts_ms"].get<double>(), s["step_over_ffts"].get<double>(),
                s["step_ms_1thread"].get<double>(), s["ffts_ms_1thread"].get<double>(),
-               s["step_over_ffts_1thread"].get<double>());
+               s["step_over_ffts_1thread"].get<double>(), s["step_over_ffts_interleaved"].get<double>(),
+               s["step_over_ffts_interleaved_1thread"].get<double>());
   }
   return 0;
 }

@@ -38,7 +38,8 @@ for lat, q in (("d2q9", 9), ("d3q19", 19)):
     for key in ("mlups", "mlups_1thread", "sweep_mlups", "model_mlups"):
         assert math.isfinite(s[key]) and s[key] > 0, (lat, "single", key, s)
 for model in ("tank2d", "loop3d"):
-    for key in ("step_ms", "ffts_ms", "step_over_ffts", "step_ms_1thread", "ffts_ms_1thread", "step_over_ffts_1thread"):
+    for key in ("step_ms", "ffts_ms", "step_over_ffts", "step_ms_1thread", "ffts_ms_1thread", "step_over_ffts_1thread",
+                "step_over_ffts_interleaved", "step_over_ffts_interleaved_1thread"):
         v = j["spectral"][model][key]
         assert math.isfinite(v) and v > 0, (model, key, v)
     assert j["ib"][model]["markers"] == {"tank2d": 6070, "loop3d": 45192}[model]

@@ -230,7 +230,7 @@ class FftSet {
         spec_(D, std::vector<std::complex<double>>(grid.size() / grid.cells[0] * (grid.cells[0] / 2 + 1))) {
     std::array<int, D> dims{};
     for (int d = 0; d < D; ++d) dims[d] = grid.cells[D - 1 - d];
-    const unsigned flags = FFTW_ESTIMATE | FFTW_UNALIGNED;
+    const unsigned flags = FFTW_ESTIMATE;  // as spectral::Fluid plans (16-byte aligned arrays, SIMD)
     fwd_ = fftw_plan_dft_r2c(D, dims.data(), real_[0].data(), spectrum(0), flags);
     inv_ = fftw_plan_dft_c2r(D, dims.data(), spectrum(0), real_[0].data(), flags);
   }

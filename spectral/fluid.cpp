@@ -3,6 +3,7 @@
 
 #include <fftw3.h>
 
+#include <algorithm>
 #include <cmath>
 #include <omp.h>
 #include <fmt/format.h>
@@ -229,11 +230,30 @@ Fluid<D>::Fluid(const Grid<D>& grid, double rho, double nu, double dt)
   inv_lap_.resize(modes_);
 
   // Plans are made once, with FFTW_ESTIMATE so that every run makes the same
-  // plan (bitwise-reproducible results), and FFTW_UNALIGNED so that any field's
-  // components can be transformed with the new-array interface.
+  // plan (bitwise-reproducible results), and used with the new-array
+  // interface on the fields' components and the spectra. FFTW's SIMD codelets
+  // need every array it is given to share the planning arrays' alignment
+  // (fftw_alignment_of): all of ours are 16-byte aligned (operator new's
+  // alignment, and each component sits a multiple of 16 bytes into its field,
+  // the cell counts being even), which is checked here. (The first releases
+  // planned with FFTW_UNALIGNED, which rules SIMD out: the transforms took
+  // 2-2.5 times as long on the project's machine.)
   std::vector<double> real(grid.storage_size());
   std::vector<cplx> spec(modes_);
-  const unsigned flags = FFTW_ESTIMATE | FFTW_UNALIGNED;
+  const int alignment = fftw_alignment_of(real.data());
+  auto check = [&](const double* p, const char* what) {
+    if (fftw_alignment_of(const_cast<double*>(p)) != alignment)
+      throw std::logic_error(fmt::format("spectral::Fluid: {} is not aligned as FFTW's plans need", what));
+  };
+  check(reinterpret_cast<const double*>(spec.data()), "the planning spectrum");
+  for (int d = 0; d < D; ++d) {
+    for (const VectorField<D>* f : {&u_, &u_half_, &u_next_, &rhs_}) check(f->component(d), "a velocity component");
+    for (const std::vector<cplx>* v : {&u_hat_[d], &work_hat_[d], &rhat_[d]})
+      check(reinterpret_cast<const double*>(v->data()), "a spectrum");
+  }
+  check(pressure_.component(0), "the pressure");
+  check(reinterpret_cast<const double*>(phi_hat_.data()), "the pressure spectrum");
+  const unsigned flags = FFTW_ESTIMATE;
   plans_->forward = fftw_plan_dft_r2c(D, dims.data(), real.data(), reinterpret_cast<fftw_complex*>(spec.data()), flags);
   plans_->inverse = fftw_plan_dft_c2r(D, dims.data(), reinterpret_cast<fftw_complex*>(spec.data()), real.data(), flags);
   if (!plans_->forward || !plans_->inverse) throw std::runtime_error("FFTW could not plan the transforms");
@@ -438,9 +458,13 @@ void Fluid<D>::advance(const VectorField<D>& advecting, const VectorField<D>& fo
 template <int D>
 void Fluid<D>::set_velocity(const VectorField<D>& u) {
   // Project u: the full-step solve with no force, no advection and dt -> 0.
+  // The caller's field goes through rhs_, whose alignment the plans were checked for.
   std::array<std::vector<cplx>, D> uh;
-  for (int a = 0; a < D; ++a) uh[a].resize(modes_);
-  forward(u, uh.data());
+  for (int a = 0; a < D; ++a) {
+    uh[a].resize(modes_);
+    std::copy(u.component(a), u.component(a) + grid_.storage_size(), rhs_.component(a));
+  }
+  forward(rhs_, uh.data());
   const double norm = 1.0 / static_cast<double>(grid_.size());
   for (std::size_t m = 0; m < modes_; ++m) {
     cplx div = 0.0;

@@ -255,6 +255,7 @@ void Fluid<L>::collide_stream_reference_with(const C& collision) {
 
 template <class L>
 void Fluid<L>::collide_stream_reference() {
+  partial_ = false;  // as in collide_stream()
   normalize_layout();
   const bool single = collision_.precision == Precision::single;
   if (single) widen_into_double();
@@ -477,6 +478,7 @@ void Fluid<L>::normalize_layout_of() {
 
 template <class L>
 void Fluid<L>::collide_stream() {
+  partial_ = false;  // the moments are the last step's, stale as after any sweep alone
   with_storage([&]<class S>() {
     switch (collision_.kind) {
       case CollisionKind::bgk: collide_stream_with<S>(node::BGK{collision_.tau}); break;

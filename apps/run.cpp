@@ -1052,36 +1052,37 @@ int run_case(Config& config, const RunOptions& options, Clock::time_point wall0)
                                    Solver::program, summary["signal"].get<std::string>(), solver.time(), checkpoint_note);
         return 128 + sig;
       }
-      // Whether anything below reads the whole fields after this step (the
-      // LBM then makes its moments everywhere; else where needed, and the
-      // rest only if asked for after all, as by a signal's snapshot).
+      // What this step is followed by, decided once: the actions below, and
+      // whether any of them reads the whole fields (the LBM then makes its
+      // moments everywhere; else where needed, and the rest only if asked
+      // for after all, as by a signal's snapshot). A loop step reads the
+      // sections only inside the loop window, checked after the step.
+      const bool sample_step = n % sample_every == 0 || n == steps;
       const bool loop_step = all_sections > 0 && loop_periods > 0 && n % loop_every == 0;
-      const bool fields_read = n == steps || n % settings.check_interval == 0 ||
-                               (named > 0 && n % sample_every == 0) || loop_step ||
-                               (field_every > 0 && n % field_every == 0) ||
-                               (checkpoint_every > 0 && n % checkpoint_every == 0);
-      solver.step(fields_read);
+      const bool check_step = n % settings.check_interval == 0 || n == steps;
+      const bool field_step = field_every > 0 && n % field_every == 0;
+      const bool checkpoint_step = checkpoint_every > 0 && n % checkpoint_every == 0;
+      solver.step(check_step || (named > 0 && sample_step) || loop_step || field_step || checkpoint_step);
       const Measured s = solver.section(model, X);
       if (!std::isfinite(s.flux) || !std::isfinite(s.pressure))
         throw NumericalError(fmt::format("t = {:.6g} s: the flux or pressure at the section is not finite", solver.time()));
       flux_integral += s.flux * dt;
       flux_square_integral += s.flux * s.flux * dt;
       period_integral[static_cast<std::size_t>((solver.time() - 0.5 * dt) / period)] += s.flux * dt;
-      if (n % sample_every == 0 || n == steps) sample(s);
-      if (all_sections > 0 && loop_periods > 0 && n % loop_every == 0 && solver.time() >= loop_t0 - 0.5 * dt &&
-          solver.time() < loop_t1 - 0.5 * dt) {
+      if (sample_step) sample(s);
+      if (loop_step && solver.time() >= loop_t0 - 0.5 * dt && solver.time() < loop_t1 - 0.5 * dt) {
         solver.sections(model, X, 0, all_sections, section_now);
         loop_time.push_back(solver.time());
         loop_samples.push_back(section_now);
       }
-      if (n % settings.check_interval == 0 || n == steps) {
+      if (check_step) {
         solver.check();
         check_markers(X, grid, solver.time());
         last.X = X;
         last.t = solver.time();
         solver.snapshot(last);
       }
-      if (field_every > 0 && n % field_every == 0) {
+      if (field_step) {
         Snapshot<D> now{VectorField<D>(grid), ScalarField<D>(grid), X, solver.time()};
         solver.snapshot(now);
         dump_fields(now);
@@ -1090,7 +1091,7 @@ int run_case(Config& config, const RunOptions& options, Clock::time_point wall0)
       // at each checkpoint only, so that between checkpoints series.h5 is not
       // written at all and a SIGKILL finds it as the last checkpoint left it.
       if (checkpoint_every > 0) {
-        if (n % checkpoint_every == 0) write_checkpoint(n);
+        if (checkpoint_step) write_checkpoint(n);
       } else if (n % 20000 == 0) {
         flush_all();
       }

@@ -277,16 +277,9 @@ TEST(Interaction, StencilsUpdatedInPlaceEqualFreshOnesAsMarkersMove) {
   g.h = 0.5;
   const DeltaKernel kernel = make_kernel("cosine4");
   std::mt19937 rng(23);
-  std::uniform_real_distribution<double> uni(0.0, 1.0);
-  const int n = 300;
-  Points<2> X(2, n), F(2, n);
-  Eigen::VectorXd dA = Eigen::VectorXd::Constant(n, 0.01);
-  for (int k = 0; k < n; ++k) {
-    X(0, k) = uni(rng) * g.cells[0] * g.h;
-    X(1, k) = uni(rng) * g.cells[1] * g.h;
-    F(0, k) = uni(rng) - 0.5;
-    F(1, k) = uni(rng) - 0.5;
-  }
+  Points<2> X, F;
+  Eigen::VectorXd dA;
+  random_markers(g, 300, rng, X, F, dA);
   Stencils<2> reused(kernel, g, X);
   ASSERT_GE(reused.slabs(), 2);
   // Small moves (no slab change for most steps), then a large one (many change).

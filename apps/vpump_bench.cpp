@@ -48,6 +48,7 @@
 
 #include "geometry/loop3d.hpp"
 #include "geometry/tank2d.hpp"
+#include "ib/forces.hpp"
 #include "ib/interaction.hpp"
 #include "ib/kernels.hpp"
 #include "lbm/fluid.hpp"
@@ -180,7 +181,8 @@ std::vector<std::uint8_t> model_stencil_nodes(const Grid<D>& grid) {
   return mark;
 }
 
-/// part 0: stencils, 1: spread, 2: interpolate.
+/// part 0: stencils, 1: spread, 2: interpolate, 3: the structure forces,
+/// 4: the forces by the plain loops (the two-pass kernels' oracle).
 template <int D>
 void ib(benchmark::State& state, IbCase<D> (*make)(), int part) {
   omp_set_num_threads(static_cast<int>(state.range(0)));
@@ -190,12 +192,21 @@ void ib(benchmark::State& state, IbCase<D> (*make)(), int part) {
   VectorField<D> field(c.grid);
   for (int d = 0; d < D; ++d)
     for (std::size_t i = 0; i < c.grid.storage_size(); ++i) field.component(d)[i] = std::sin(0.001 * i + d);
-  Points<D> U;
+  Points<D> U, G;
   const Points<D> F = Points<D>::Random(D, c.s.position.cols());
+  Structure<D> moved = c.s;  // off its rest state, as in a run
+  moved.position += 0.01 * c.grid.h * Points<D>::Random(D, c.s.position.cols());
   for (auto _ : state) {
     if (part == 0) st.update(kernel, c.grid, c.s.position);
     else if (part == 1) spread(st, F, c.s.measure, field);
-    else interpolate(st, field, U);
+    else if (part == 2) interpolate(st, field, U);
+    else if (part == 3) compute_forces(moved, G);
+    else {
+      G.setZero(D, moved.size());
+      add_tether_force(moved, G);
+      add_stretch_force_reference(moved, G);
+      if (!moved.bends.empty()) add_bend_force_reference(moved, G);
+    }
     benchmark::ClobberMemory();
   }
   const double markers = static_cast<double>(c.s.position.cols());
@@ -372,8 +383,8 @@ int main(int argc, char** argv) {
       [=](benchmark::State& s) { lbm_step<lbm::D2Q9>(s, grid2(256, 128, h2), LbmCase::sweep, Precision::double_); });
   reg("lbm/d3q19/64x32x16/sweep",
       [=](benchmark::State& s) { lbm_step<lbm::D3Q19>(s, grid3(64, 32, 16, h3), LbmCase::sweep, Precision::double_); });
-  const char* part[] = {"stencils", "spread", "interpolate"};
-  for (int p = 0; p < 3; ++p) {
+  const char* part[] = {"stencils", "spread", "interpolate", "forces", "forces_reference"};
+  for (int p = 0; p < 5; ++p) {
     reg(std::string("ib/tank2d/") + part[p], [=](benchmark::State& s) { ib<2>(s, tank2d_case, p); });
     reg(std::string("ib/loop3d/") + part[p], [=](benchmark::State& s) { ib<3>(s, loop3d_case, p); });
   }
@@ -444,12 +455,15 @@ int main(int argc, char** argv) {
   for (const std::string model : {"tank2d", "loop3d"}) {
     nlohmann::json& j = out["ib"][model];
     double total = 0.0, total1 = 0.0;
-    for (const char* p : part) {
+    for (const char* p : {"stencils", "spread", "interpolate"}) {
       j[std::string(p) + "_ns_per_marker"] = get("ib/" + model + "/" + p + T, "ns_per_marker");
       total += j[std::string(p) + "_ns_per_marker"].get<double>();
       total1 += get("ib/" + model + "/" + p + T1, "ns_per_marker");
     }
     j["markers"] = get("ib/" + model + "/spread" + T, "markers");
+    // The structure forces (serial): the two-pass kernels and the plain loops.
+    j["forces_ns_per_marker"] = get("ib/" + model + "/forces" + T1, "ns_per_marker");
+    j["forces_reference_ns_per_marker"] = get("ib/" + model + "/forces_reference" + T1, "ns_per_marker");
     j["ns_per_marker"] = total;
     j["ns_per_marker_1thread"] = total1;
     nlohmann::json& s = out["spectral"][model];
@@ -503,10 +517,11 @@ int main(int argc, char** argv) {
   for (const std::string model : {"tank2d", "loop3d"}) {
     const auto& j = out["ib"][model];
     fmt::print("  IB {:<7} {:6.0f} markers: stencils {:6.1f}, spread {:6.1f}, interpolate {:6.1f} ns/marker "
-               "(all three {:.1f}; 1 thread {:.1f})\n",
+               "(all three {:.1f}; 1 thread {:.1f}); forces {:.1f} (plain loops {:.1f})\n",
                model, j["markers"].get<double>(), j["stencils_ns_per_marker"].get<double>(),
                j["spread_ns_per_marker"].get<double>(), j["interpolate_ns_per_marker"].get<double>(),
-               j["ns_per_marker"].get<double>(), j["ns_per_marker_1thread"].get<double>());
+               j["ns_per_marker"].get<double>(), j["ns_per_marker_1thread"].get<double>(),
+               j["forces_ns_per_marker"].get<double>(), j["forces_reference_ns_per_marker"].get<double>());
     const auto& s = out["spectral"][model];
     fmt::print("  spectral {:<7} step {:7.2f} ms, its FFTs {:7.2f} ms: {:.2f}x (1 thread {:.2f} ms, {:.2f} ms: {:.2f}x); "
                "timed by turns in one loop {:.2f}x (1 thread {:.2f}x)\n",

@@ -13,11 +13,20 @@ namespace vpump {
 template <int D>
 void add_tether_force(const Structure<D>& s, Points<D>& F);
 /// F += -(1/dA) dE_stretch/dX, with tension T = c_s (|dX|/L0 - 1) along each link.
+/// Two passes: every link's contributions at once (vectorised: its square
+/// root and divisions were the loop's cost), then added to the points in link
+/// order. The same operations as the reference, rounding for rounding.
 template <int D>
 void add_stretch_force(const Structure<D>& s, Points<D>& F);
 /// F += -(1/dA) dE_bend/dX, E_bend = sum_bends 1/2 (c_b/ds^3) |D2 X - D2 X0|^2.
+/// Two passes like add_stretch_force; the same bits as the reference.
 template <int D>
 void add_bend_force(const Structure<D>& s, Points<D>& F);
+/// The plain loops, one link (bend) at a time: the test oracles of the two above.
+template <int D>
+void add_stretch_force_reference(const Structure<D>& s, Points<D>& F);
+template <int D>
+void add_bend_force_reference(const Structure<D>& s, Points<D>& F);
 /// F = tether + stretch + bend, resized to the structure.
 template <int D>
 void compute_forces(const Structure<D>& s, Points<D>& F);

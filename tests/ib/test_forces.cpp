@@ -4,9 +4,12 @@
 
 #include <cmath>
 #include <cstdio>
+#include <cstring>
 #include <numbers>
 #include <random>
 
+#include "geometry/loop3d.hpp"
+#include "geometry/tank2d.hpp"
 #include "ib/forces.hpp"
 
 using namespace vpump;
@@ -149,4 +152,59 @@ TEST(Forces, StretchConservesMomentumAndVanishesAtRest) {
   Points<2> G;
   compute_forces(r, G);
   EXPECT_LT(G.cwiseAbs().maxCoeff(), 1e-10);
+}
+
+namespace {
+/// F's bits against G's.
+template <int D>
+bool same_bits(const Points<D>& F, const Points<D>& G) {
+  return F.size() == G.size() && std::memcmp(F.data(), G.data(), sizeof(double) * static_cast<std::size_t>(F.size())) == 0;
+}
+
+/// The two-pass stretch and bend kernels against the plain loops, bit for
+/// bit, on structure s moved off its rest state and a random starting F.
+template <int D>
+void check_kernels_match_reference(Structure<D> s, unsigned seed) {
+  std::mt19937 rng(seed);
+  std::normal_distribution<double> normal(0.0, 1.0);
+  const double spacing = s.links.empty() ? 1.0 : s.links.front().rest;
+  for (int k = 0; k < s.size(); ++k)
+    for (int d = 0; d < D; ++d) s.position(d, k) += 0.3 * spacing * normal(rng);
+  Points<D> start(D, s.size());
+  for (Eigen::Index i = 0; i < start.size(); ++i) start.data()[i] = normal(rng);
+  Points<D> fast = start, reference = start;
+  add_stretch_force(s, fast);
+  add_stretch_force_reference(s, reference);
+  EXPECT_TRUE(same_bits(fast, reference)) << "stretch, D = " << D << ", max difference "
+                                          << (fast - reference).cwiseAbs().maxCoeff();
+  EXPECT_FALSE(same_bits(fast, start));  // it did add something
+  fast = start;
+  reference = start;
+  add_bend_force(s, fast);
+  add_bend_force_reference(s, reference);
+  EXPECT_TRUE(same_bits(fast, reference)) << "bend, D = " << D << ", max difference "
+                                          << (fast - reference).cwiseAbs().maxCoeff();
+  if (!s.bends.empty()) EXPECT_FALSE(same_bits(fast, start));
+}
+}  // namespace
+
+TEST(ForceKernels, TwoPassStretchAndBendGiveTheReferenceBitsOnBothModels) {
+  check_kernels_match_reference(build_tank2d(Tank2DParams{}).structure, 11);
+  check_kernels_match_reference(build_loop3d(Loop3DParams{}).structure, 12);
+  check_kernels_match_reference(random_fiber<2>(true), 13);
+  check_kernels_match_reference(random_fiber<3>(false), 14);
+}
+
+TEST(ForceKernels, AZeroLengthLinkAddsNothing) {
+  // Two points on top of each other: the link has no direction; the reference
+  // skips it, and so must the kernel (F keeps its bits, -0.0 included).
+  for (bool closed : {false, true}) {
+    Structure<2> s = random_fiber<2>(closed);
+    s.position.col(5) = s.position.col(4);
+    Points<2> fast = Points<2>::Constant(2, s.size(), -0.0), reference = fast;
+    add_stretch_force(s, fast);
+    add_stretch_force_reference(s, reference);
+    EXPECT_TRUE(same_bits(fast, reference));
+    EXPECT_TRUE(std::isfinite(fast.sum()));
+  }
 }

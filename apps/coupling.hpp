@@ -166,7 +166,7 @@ class LbmCoupling {
   void move_markers() { s_.position += units_.dt() * velocity_; }
   void compute_forces() {
     if (drive_) drive_(time() + units_.dt(), s_.target);
-    vpump::compute_forces(s_, force_);
+    forces_.compute(s_, force_);
   }
   void spread_forces() {
     auto& f = fluid_.force();  // zero: cleared on the last step's stencils, never set elsewhere
@@ -185,6 +185,7 @@ class LbmCoupling {
   }
 
   Structure<D>& s_;
+  StructureForces<D> forces_{s_};
   lbm::UnitConverter units_;
   DeltaKernel kernel_;
   TargetUpdate<D> drive_;
@@ -252,7 +253,7 @@ class SpectralCoupling {
   void move_markers(double dt) { s_.position += dt * velocity_; }
   void compute_forces(double t) {
     if (drive_) drive_(t, s_.target);
-    vpump::compute_forces(s_, force_);
+    forces_.compute(s_, force_);
   }
   void spread_forces() {
     force_field_.fill(0.0);
@@ -260,6 +261,7 @@ class SpectralCoupling {
   }
 
   Structure<D>& s_;
+  StructureForces<D> forces_{s_};
   DeltaKernel kernel_;
   TargetUpdate<D> drive_;
   spectral::Fluid<D> fluid_;

@@ -181,8 +181,8 @@ std::vector<std::uint8_t> model_stencil_nodes(const Grid<D>& grid) {
   return mark;
 }
 
-/// part 0: stencils, 1: spread, 2: interpolate, 3: the structure forces,
-/// 4: the forces by the plain loops (the two-pass kernels' oracle).
+/// part 0: stencils, 1: spread, 2: interpolate, 3: the structure forces as
+/// the runs make them (StructureForces), 4: by the plain loops (compute_forces).
 template <int D>
 void ib(benchmark::State& state, IbCase<D> (*make)(), int part) {
   omp_set_num_threads(static_cast<int>(state.range(0)));
@@ -196,17 +196,13 @@ void ib(benchmark::State& state, IbCase<D> (*make)(), int part) {
   const Points<D> F = Points<D>::Random(D, c.s.position.cols());
   Structure<D> moved = c.s;  // off its rest state, as in a run
   moved.position += 0.01 * c.grid.h * Points<D>::Random(D, c.s.position.cols());
+  StructureForces<D> forces(moved);
   for (auto _ : state) {
     if (part == 0) st.update(kernel, c.grid, c.s.position);
     else if (part == 1) spread(st, F, c.s.measure, field);
     else if (part == 2) interpolate(st, field, U);
-    else if (part == 3) compute_forces(moved, G);
-    else {
-      G.setZero(D, moved.size());
-      add_tether_force(moved, G);
-      add_stretch_force_reference(moved, G);
-      if (!moved.bends.empty()) add_bend_force_reference(moved, G);
-    }
+    else if (part == 3) forces.compute(moved, G);
+    else compute_forces(moved, G);
     benchmark::ClobberMemory();
   }
   const double markers = static_cast<double>(c.s.position.cols());
@@ -461,8 +457,9 @@ int main(int argc, char** argv) {
       total1 += get("ib/" + model + "/" + p + T1, "ns_per_marker");
     }
     j["markers"] = get("ib/" + model + "/spread" + T, "markers");
-    // The structure forces (serial): the two-pass kernels and the plain loops.
-    j["forces_ns_per_marker"] = get("ib/" + model + "/forces" + T1, "ns_per_marker");
+    // The structure forces as the runs make them (parallel for loop3d) and by the plain loops (serial).
+    j["forces_ns_per_marker"] = get("ib/" + model + "/forces" + T, "ns_per_marker");
+    j["forces_ns_per_marker_1thread"] = get("ib/" + model + "/forces" + T1, "ns_per_marker");
     j["forces_reference_ns_per_marker"] = get("ib/" + model + "/forces_reference" + T1, "ns_per_marker");
     j["ns_per_marker"] = total;
     j["ns_per_marker_1thread"] = total1;
@@ -517,11 +514,12 @@ int main(int argc, char** argv) {
   for (const std::string model : {"tank2d", "loop3d"}) {
     const auto& j = out["ib"][model];
     fmt::print("  IB {:<7} {:6.0f} markers: stencils {:6.1f}, spread {:6.1f}, interpolate {:6.1f} ns/marker "
-               "(all three {:.1f}; 1 thread {:.1f}); forces {:.1f} (plain loops {:.1f})\n",
+               "(all three {:.1f}; 1 thread {:.1f}); forces {:.1f} (1 thread {:.1f}, plain loops {:.1f})\n",
                model, j["markers"].get<double>(), j["stencils_ns_per_marker"].get<double>(),
                j["spread_ns_per_marker"].get<double>(), j["interpolate_ns_per_marker"].get<double>(),
                j["ns_per_marker"].get<double>(), j["ns_per_marker_1thread"].get<double>(),
-               j["forces_ns_per_marker"].get<double>(), j["forces_reference_ns_per_marker"].get<double>());
+               j["forces_ns_per_marker"].get<double>(), j["forces_ns_per_marker_1thread"].get<double>(),
+               j["forces_reference_ns_per_marker"].get<double>());
     const auto& s = out["spectral"][model];
     fmt::print("  spectral {:<7} step {:7.2f} ms, its FFTs {:7.2f} ms: {:.2f}x (1 thread {:.2f} ms, {:.2f} ms: {:.2f}x); "
                "timed by turns in one loop {:.2f}x (1 thread {:.2f}x)\n",

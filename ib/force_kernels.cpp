@@ -1,136 +1,176 @@
-// The stretching and bending forces in two passes (see forces.hpp): first
-// the loads by point index, one link (bend) at a time, into scratch in link
-// order; every link's contributions, one link per SIMD lane; then their sums at the points, in link (bend) order, as the reference adds them.
+// StructureForces (see forces.hpp): compute_forces' arithmetic, rounding for
+// rounding, in parallel and vectorised.
 //
-// Bit for bit the reference's arithmetic. This file is compiled without
-// contraction into fused multiply-adds (CMakeLists.txt), and the one place
-// where the compiler fused the reference's expressions (forces.cpp, -O3
-// -march=native) is written here as std::fma: the bend's X_i - 2 X_j and, in
-// 3D, the z term of |dX|^2. The test ForceKernels.* holds both to the same bits.
+// This file is compiled without contraction into fused multiply-adds
+// (CMakeLists.txt), and the places where the compiler fused the plain loops'
+// expressions (forces.cpp, -O3 -march=native) are written here as std::fma:
+// in 3D the z term of |dX|^2, and the bend's X_i - 2 X_j (exact either way).
+// The tests ForceKernels.* hold the two to the same bits.
 #include <algorithm>
 #include <cmath>
 #include <cstddef>
-#include <vector>
+#include <fmt/format.h>
+#include <omp.h>
+#include <stdexcept>
 
 #include "ib/forces.hpp"
+#include "ib/interaction.hpp"
 
 namespace vpump {
 
 namespace {
-/// Links (bends) per chunk: the scratch of one chunk stays in the L1 cache
-/// (15 doubles per link in 3D: 30 KB).
+/// Links (bends) per chunk: the chunk's inputs and terms stay in the L1 cache.
 constexpr std::size_t kChunk = 256;
-
-/// Per-thread scratch, grown once: a step allocates nothing after the first.
-std::vector<double>& scratch(std::size_t n) {
-  thread_local std::vector<double> buffer;
-  if (buffer.size() < n) buffer.resize(n);
-  return buffer;
-}
 }  // namespace
 
 template <int D>
-void add_stretch_force(const Structure<D>& s, Points<D>& F) {
-  const Link* links = s.links.data();
-  const double* X = s.position.data();
-  const double* dA = s.measure.data();
-  double* f = F.data();
-  // Per link of a chunk, in link order: dX (D values), dA_i, dA_j, then
-  // pull / dA_i and pull / dA_j (D values each) and |dX| (0: no force).
-  constexpr std::size_t c = kChunk;
-  std::vector<double>& buf = scratch((4 * D + 3) * c);
-  double* const dx = buf.data();
-  double* const ai = dx + D * c;
-  double* const aj = ai + c;
-  double* const pi = aj + c;
-  double* const pj = pi + D * c;
-  double* const len_of = pj + D * c;
-  for (std::size_t first = 0; first < s.links.size(); first += c) {
-    const std::size_t n = std::min(c, s.links.size() - first);
-    const Link* chunk = links + first;
-    // The loads by point index, one link at a time (the compiler's gathers are
-    // off on this CPU family, and the arithmetic below then does not vectorise).
-    for (std::size_t l = 0; l < n; ++l) {
-      const std::ptrdiff_t i = chunk[l].i, j = chunk[l].j;
-      for (int d = 0; d < D; ++d) dx[d * c + l] = X[D * j + d] - X[D * i + d];
-      ai[l] = dA[i];
-      aj[l] = dA[j];
-    }
-#pragma omp simd
-    for (std::size_t l = 0; l < n; ++l) {
-      double sq = dx[l] * dx[l] + dx[c + l] * dx[c + l];
-      if constexpr (D == 3) sq = std::fma(dx[2 * c + l], dx[2 * c + l], sq);
-      const double len = std::sqrt(sq);
-      // A zero length adds nothing (the reference skips the link); 1 keeps the lane finite.
-      const double safe = len == 0.0 ? 1.0 : len;
-      const double tension = (safe / chunk[l].rest - 1.0) * chunk[l].stiffness;
-      const double per_length = tension / safe;
-      for (int d = 0; d < D; ++d) {
-        const double pull = per_length * dx[d * c + l];
-        pi[d * c + l] = pull / ai[l];
-        pj[d * c + l] = pull / aj[l];
-      }
-      len_of[l] = len;
-    }
-    for (std::size_t l = 0; l < n; ++l) {
-      if (len_of[l] == 0.0) continue;
-      const std::ptrdiff_t i = chunk[l].i, j = chunk[l].j;
-      for (int d = 0; d < D; ++d) f[D * i + d] += pi[d * c + l];
-      for (int d = 0; d < D; ++d) f[D * j + d] -= pj[d * c + l];
-    }
+StructureForces<D>::StructureForces(const Structure<D>& s)
+    : points_(s.size()), links_(s.links.size()), bends_(s.bends.size()) {
+  auto check = [&](int point) {
+    if (point < 0 || point >= points_)
+      throw std::invalid_argument(fmt::format("StructureForces: point {} of a link or bend is not in the structure", point));
+  };
+  for (const Link& l : s.links) {
+    check(l.i);
+    check(l.j);
+  }
+  for (const Bend& b : s.bends) {
+    check(b.i);
+    check(b.j);
+    check(b.k);
   }
 }
 
 template <int D>
-void add_bend_force(const Structure<D>& s, Points<D>& F) {
+auto StructureForces<D>::shares(const Structure<D>& s, int threads) -> const std::vector<Share>& {
+  if (shares_.size() <= static_cast<std::size_t>(threads)) shares_.resize(static_cast<std::size_t>(threads) + 1);
+  std::vector<Share>& out = shares_[static_cast<std::size_t>(threads)];
+  if (!out.empty()) return out;
+  out.resize(static_cast<std::size_t>(threads));
+  for (int t = 0; t < threads; ++t) {
+    Share& sh = out[static_cast<std::size_t>(t)];
+    sh.p0 = static_cast<int>(static_cast<long long>(points_) * t / threads);
+    sh.p1 = static_cast<int>(static_cast<long long>(points_) * (t + 1) / threads);
+    auto mine = [&](int point) { return point >= sh.p0 && point < sh.p1; };
+    auto add = [](std::vector<Run>& runs, std::size_t at) {
+      if (!runs.empty() && at - runs.back().end <= kChunk / 4) runs.back().end = at + 1;
+      else runs.push_back({at, at + 1});
+    };
+    for (std::size_t l = 0; l < links_; ++l)
+      if (mine(s.links[l].i) || mine(s.links[l].j)) add(sh.links, l);
+    for (std::size_t b = 0; b < bends_; ++b)
+      if (mine(s.bends[b].i) || mine(s.bends[b].j) || mine(s.bends[b].k)) add(sh.bends, b);
+  }
+  return out;
+}
+
+template <int D>
+void StructureForces<D>::compute(const Structure<D>& s, Points<D>& F) {
+  if (s.size() != points_ || s.links.size() != links_ || s.bends.size() != bends_)
+    throw std::logic_error("StructureForces: the structure's points, links or bends changed after construction");
+  const Link* links = s.links.data();
   const Bend* bends = s.bends.data();
   const double* X = s.position.data();
+  const double* Z = s.target.data();
+  const double* tether = s.tether.data();
   const double* rest = s.bend_rest.data();
   const double* dA = s.measure.data();
-  double* f = F.data();
-  // Per bend of a chunk, in bend order: the second-difference excess (D
-  // values), dA_i, dA_j, dA_k, then g / dA_i, 2 g / dA_j, g / dA_k (D values each).
-  constexpr std::size_t c = kChunk;
-  std::vector<double>& buf = scratch((4 * D + 3) * c);
-  double* const ex = buf.data();
-  double* const ai = ex + D * c;
-  double* const aj = ai + c;
-  double* const ak = aj + c;
-  double* const gi = ak + c;
-  double* const gj = gi + D * c;
-  double* const gk = gj + D * c;
-  for (std::size_t first = 0; first < s.bends.size(); first += c) {
-    const std::size_t n = std::min(c, s.bends.size() - first);
-    const Bend* chunk = bends + first;
-    for (std::size_t b = 0; b < n; ++b) {
-      const std::ptrdiff_t i = chunk[b].i, j = chunk[b].j, k = chunk[b].k;
-      const double* r = rest + D * (first + b);
-      for (int d = 0; d < D; ++d) ex[d * c + b] = std::fma(-2.0, X[D * j + d], X[D * i + d]) + X[D * k + d] - r[d];
-      ai[b] = dA[i];
-      aj[b] = dA[j];
-      ak[b] = dA[k];
-    }
+  F.resize(D, points_);
+  double* const f = F.data();
+  const bool parallel = static_cast<std::size_t>(points_) >= kParallelMarkers && omp_get_max_threads() > 1;
+  const int threads = parallel ? omp_get_max_threads() : 1;
+  const std::vector<Share>& all = shares(s, threads);
+#pragma omp parallel num_threads(threads) if (parallel)
+  {
+    // A team smaller than asked for (nested, or limited): its first thread does all.
+    const int t = omp_get_thread_num();
+    const bool whole = omp_get_num_threads() != threads;
+    if (!whole || t == 0) {
+      const Share& sh = whole ? shares(s, 1)[0] : all[static_cast<std::size_t>(t)];
+      const int p0 = sh.p0, p1 = sh.p1;
+      auto mine = [&](std::ptrdiff_t point) { return point >= p0 && point < p1; };
+      for (int k = p0; k < p1; ++k)
+        for (int d = 0; d < D; ++d) f[D * k + d] = 0.0 + (Z[D * k + d] - X[D * k + d]) * tether[k];
+
+      // Per link (bend) of a chunk: dX (the bend's excess), dA_i, dA_j (dA_k), then its terms.
+      double in[(D + 3) * kChunk], term[3 * D * kChunk];
+      double* const dx = in;
+      double* const ai = in + D * kChunk;
+      double* const aj = ai + kChunk;
+      double* const ak = aj + kChunk;
+      for (const Run& run : sh.links)
+      for (std::size_t l0 = run.begin; l0 < run.end; l0 += kChunk) {
+        const std::size_t n = std::min(kChunk, run.end - l0);
+        const Link* chunk = links + l0;
+        // The loads by point index, one link at a time (the compiler's gathers
+        // are off on this CPU family, and then the arithmetic would not vectorise).
+        for (std::size_t l = 0; l < n; ++l) {
+          const std::ptrdiff_t i = chunk[l].i, j = chunk[l].j;
+          for (int d = 0; d < D; ++d) dx[d * kChunk + l] = X[D * j + d] - X[D * i + d];
+          ai[l] = dA[i];
+          aj[l] = dA[j];
+        }
 #pragma omp simd
-    for (std::size_t b = 0; b < n; ++b) {
-      for (int d = 0; d < D; ++d) {
-        const double g = ex[d * c + b] * chunk[b].stiffness;
-        gi[d * c + b] = g / ai[b];
-        gj[d * c + b] = (g + g) / aj[b];
-        gk[d * c + b] = g / ak[b];
+        for (std::size_t l = 0; l < n; ++l) {
+          double sq = dx[l] * dx[l] + dx[kChunk + l] * dx[kChunk + l];
+          if constexpr (D == 3) sq = std::fma(dx[2 * kChunk + l], dx[2 * kChunk + l], sq);
+          const double len = std::sqrt(sq);
+          const double safe = len == 0.0 ? 1.0 : len;  // keeps a skipped lane finite
+          const double tension = (safe / chunk[l].rest - 1.0) * chunk[l].stiffness;
+          const double per_length = tension / safe;
+          for (int d = 0; d < D; ++d) {
+            const double pull = per_length * dx[d * kChunk + l];
+            term[d * kChunk + l] = pull / ai[l];
+            term[(D + d) * kChunk + l] = pull / aj[l];
+          }
+          in[l] = len;  // dx's first row is read no more
+        }
+        for (std::size_t l = 0; l < n; ++l) {
+          if (in[l] == 0.0) continue;  // a zero length: the plain loop skips the link
+          const std::ptrdiff_t i = chunk[l].i, j = chunk[l].j;
+          if (mine(i))
+            for (int d = 0; d < D; ++d) f[D * i + d] += term[d * kChunk + l];
+          if (mine(j))
+            for (int d = 0; d < D; ++d) f[D * j + d] -= term[(D + d) * kChunk + l];
+        }
       }
-    }
-    for (std::size_t b = 0; b < n; ++b) {
-      const std::ptrdiff_t i = chunk[b].i, j = chunk[b].j, k = chunk[b].k;
-      for (int d = 0; d < D; ++d) f[D * i + d] -= gi[d * c + b];
-      for (int d = 0; d < D; ++d) f[D * j + d] += gj[d * c + b];
-      for (int d = 0; d < D; ++d) f[D * k + d] -= gk[d * c + b];
+      for (const Run& run : sh.bends)
+      for (std::size_t b0 = run.begin; b0 < run.end; b0 += kChunk) {
+        const std::size_t n = std::min(kChunk, run.end - b0);
+        const Bend* chunk = bends + b0;
+        for (std::size_t b = 0; b < n; ++b) {
+          const std::ptrdiff_t i = chunk[b].i, j = chunk[b].j, k = chunk[b].k;
+          const double* r = rest + D * (b0 + b);
+          for (int d = 0; d < D; ++d)
+            dx[d * kChunk + b] = std::fma(-2.0, X[D * j + d], X[D * i + d]) + X[D * k + d] - r[d];
+          ai[b] = dA[i];
+          aj[b] = dA[j];
+          ak[b] = dA[k];
+        }
+#pragma omp simd
+        for (std::size_t b = 0; b < n; ++b) {
+          for (int d = 0; d < D; ++d) {
+            const double g = dx[d * kChunk + b] * chunk[b].stiffness;
+            term[d * kChunk + b] = g / ai[b];
+            term[(D + d) * kChunk + b] = (g + g) / aj[b];
+            term[(2 * D + d) * kChunk + b] = g / ak[b];
+          }
+        }
+        for (std::size_t b = 0; b < n; ++b) {
+          const std::ptrdiff_t i = chunk[b].i, j = chunk[b].j, k = chunk[b].k;
+          if (mine(i))
+            for (int d = 0; d < D; ++d) f[D * i + d] -= term[d * kChunk + b];
+          if (mine(j))
+            for (int d = 0; d < D; ++d) f[D * j + d] += term[(D + d) * kChunk + b];
+          if (mine(k))
+            for (int d = 0; d < D; ++d) f[D * k + d] -= term[(2 * D + d) * kChunk + b];
+        }
+      }
     }
   }
 }
 
-template void add_stretch_force<2>(const Structure<2>&, Points<2>&);
-template void add_stretch_force<3>(const Structure<3>&, Points<3>&);
-template void add_bend_force<2>(const Structure<2>&, Points<2>&);
-template void add_bend_force<3>(const Structure<3>&, Points<3>&);
+template class StructureForces<2>;
+template class StructureForces<3>;
 
 }  // namespace vpump

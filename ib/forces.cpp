@@ -8,7 +8,7 @@ void add_tether_force(const Structure<D>& s, Points<D>& F) {
 }
 
 template <int D>
-void add_stretch_force_reference(const Structure<D>& s, Points<D>& F) {
+void add_stretch_force(const Structure<D>& s, Points<D>& F) {
   // Serial over links: each link adds to two points, in a fixed order.
   for (const Link& l : s.links) {
     const Eigen::Matrix<double, D, 1> dx = s.position.col(l.j) - s.position.col(l.i);
@@ -22,7 +22,7 @@ void add_stretch_force_reference(const Structure<D>& s, Points<D>& F) {
 }
 
 template <int D>
-void add_bend_force_reference(const Structure<D>& s, Points<D>& F) {
+void add_bend_force(const Structure<D>& s, Points<D>& F) {
   for (std::size_t b = 0; b < s.bends.size(); ++b) {
     const Bend& n = s.bends[b];
     // dE/dX_i = dE/dX_k = c D, dE/dX_j = -2 c D, with D the second-difference excess.
@@ -75,11 +75,11 @@ double bend_energy(const Structure<D>& s) {
 
 #define VPUMP_INSTANTIATE(D)                                        \
   template void add_tether_force<D>(const Structure<D>&, Points<D>&);  \
-  template void add_stretch_force_reference<D>(const Structure<D>&, Points<D>&); \
+  template void add_stretch_force<D>(const Structure<D>&, Points<D>&); \
   template void compute_forces<D>(const Structure<D>&, Points<D>&);    \
   template double tether_energy<D>(const Structure<D>&);             \
   template double stretch_energy<D>(const Structure<D>&);            \
-  template void add_bend_force_reference<D>(const Structure<D>&, Points<D>&); \
+  template void add_bend_force<D>(const Structure<D>&, Points<D>&);   \
   template double bend_energy<D>(const Structure<D>&);
 VPUMP_INSTANTIATE(2)
 VPUMP_INSTANTIATE(3)

@@ -4,7 +4,7 @@
 Asserted: every key of spec/interface.md is there and finite and positive; the
 in-place bound is the update bandwidth over 2 Q 8 B (twice that for single
 precision populations); every kernel (double, single, in cache), IB (the structure forces
-included, two-pass and plain) and spectral figure is measured (finite, positive); the IB cases use the models'
+included, as the runs make them and by the plain loops) and spectral figure is measured (finite, positive); the IB cases use the models'
 own structures. No speed is asserted: speeds belong in docs/performance.md.
 --quick is a smoke test of the tool, not a measurement.
 """
@@ -47,6 +47,6 @@ for model in ("tank2d", "loop3d"):
     assert math.isfinite(ib["ns_per_marker_1thread"]) and ib["ns_per_marker_1thread"] > 0, ib
     assert abs(ib["ns_per_marker"] - sum(ib[p + "_ns_per_marker"] for p in ("stencils", "spread", "interpolate"))) \
         < 1e-9 * ib["ns_per_marker"], ib
-    for key in ("forces_ns_per_marker", "forces_reference_ns_per_marker"):
+    for key in ("forces_ns_per_marker", "forces_ns_per_marker_1thread", "forces_reference_ns_per_marker"):
         assert math.isfinite(ib[key]) and ib[key] > 0, (model, key, ib)
 print("vpump_bench --quick --json: all keys present and consistent")

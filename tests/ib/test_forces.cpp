@@ -5,6 +5,7 @@
 #include <cmath>
 #include <cstdio>
 #include <cstring>
+#include <omp.h>
 #include <numbers>
 #include <random>
 
@@ -161,8 +162,8 @@ bool same_bits(const Points<D>& F, const Points<D>& G) {
   return F.size() == G.size() && std::memcmp(F.data(), G.data(), sizeof(double) * static_cast<std::size_t>(F.size())) == 0;
 }
 
-/// The two-pass stretch and bend kernels against the plain loops, bit for
-/// bit, on structure s moved off its rest state and a random starting F.
+/// StructureForces against compute_forces (the plain loops), bit for bit, on
+/// structure s moved off its rest state (tethers pulled too), at every thread count.
 template <int D>
 void check_kernels_match_reference(Structure<D> s, unsigned seed) {
   std::mt19937 rng(seed);
@@ -170,25 +171,32 @@ void check_kernels_match_reference(Structure<D> s, unsigned seed) {
   const double spacing = s.links.empty() ? 1.0 : s.links.front().rest;
   for (int k = 0; k < s.size(); ++k)
     for (int d = 0; d < D; ++d) s.position(d, k) += 0.3 * spacing * normal(rng);
-  Points<D> start(D, s.size());
-  for (Eigen::Index i = 0; i < start.size(); ++i) start.data()[i] = normal(rng);
-  Points<D> fast = start, reference = start;
-  add_stretch_force(s, fast);
-  add_stretch_force_reference(s, reference);
-  EXPECT_TRUE(same_bits(fast, reference)) << "stretch, D = " << D << ", max difference "
-                                          << (fast - reference).cwiseAbs().maxCoeff();
-  EXPECT_FALSE(same_bits(fast, start));  // it did add something
-  fast = start;
-  reference = start;
-  add_bend_force(s, fast);
-  add_bend_force_reference(s, reference);
-  EXPECT_TRUE(same_bits(fast, reference)) << "bend, D = " << D << ", max difference "
-                                          << (fast - reference).cwiseAbs().maxCoeff();
-  if (!s.bends.empty()) EXPECT_FALSE(same_bits(fast, start));
+  Points<D> reference;
+  compute_forces(s, reference);
+  StructureForces<D> forces(s);
+  for (int threads : {1, 2, 3}) {
+    omp_set_num_threads(threads);
+    Points<D> fast = Points<D>::Constant(D, s.size(), 7.0);  // every entry is written
+    forces.compute(s, fast);
+    EXPECT_TRUE(same_bits(fast, reference)) << "D = " << D << ", " << threads << " threads, max difference "
+                                            << (fast - reference).cwiseAbs().maxCoeff();
+    forces.compute(s, fast);  // again: nothing carried over from the last call
+    EXPECT_TRUE(same_bits(fast, reference));
+    // Called from inside a parallel region (as the coupling's overlap does):
+    // the nested team is smaller than asked for, and its one thread does all.
+    fast.setConstant(7.0);
+#pragma omp parallel num_threads(2)
+#pragma omp single
+    forces.compute(s, fast);
+    EXPECT_TRUE(same_bits(fast, reference)) << "nested, " << threads << " threads";
+  }
+  omp_set_num_threads(1);
+  EXPECT_GT(reference.cwiseAbs().maxCoeff(), 0.0);
 }
 }  // namespace
 
-TEST(ForceKernels, TwoPassStretchAndBendGiveTheReferenceBitsOnBothModels) {
+TEST(ForceKernels, StructureForcesGiveThePlainLoopsBitsOnBothModels) {
+  // loop3d has more than kParallelMarkers points: its sums are made on all threads.
   check_kernels_match_reference(build_tank2d(Tank2DParams{}).structure, 11);
   check_kernels_match_reference(build_loop3d(Loop3DParams{}).structure, 12);
   check_kernels_match_reference(random_fiber<2>(true), 13);
@@ -196,15 +204,24 @@ TEST(ForceKernels, TwoPassStretchAndBendGiveTheReferenceBitsOnBothModels) {
 }
 
 TEST(ForceKernels, AZeroLengthLinkAddsNothing) {
-  // Two points on top of each other: the link has no direction; the reference
-  // skips it, and so must the kernel (F keeps its bits, -0.0 included).
+  // Two points on top of each other: the link has no direction; the plain loop
+  // skips it, and the kernel's terms for it must leave every sum's bits alone.
   for (bool closed : {false, true}) {
     Structure<2> s = random_fiber<2>(closed);
     s.position.col(5) = s.position.col(4);
-    Points<2> fast = Points<2>::Constant(2, s.size(), -0.0), reference = fast;
-    add_stretch_force(s, fast);
-    add_stretch_force_reference(s, reference);
+    s.target = s.position;  // tether terms +0.0: a wrong +0.0 term would not show, a wrong -0.0 sum would
+    Points<2> fast, reference;
+    compute_forces(s, reference);
+    StructureForces<2>(s).compute(s, fast);
     EXPECT_TRUE(same_bits(fast, reference));
     EXPECT_TRUE(std::isfinite(fast.sum()));
   }
+}
+
+TEST(ForceKernels, AChangedStructureIsRefused) {
+  Structure<2> s = random_fiber<2>(true);
+  StructureForces<2> forces(s);
+  s.links.pop_back();
+  Points<2> F;
+  EXPECT_THROW(forces.compute(s, F), std::logic_error);
 }

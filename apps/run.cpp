@@ -479,10 +479,21 @@ class LbmSolver {
     const double vscale = units_.velocity_to_physical(1.0);
     const auto& u = f.velocity();
     const auto& rho = f.density();
-    for (std::size_t i = 0; i < g.storage_size(); ++i) {
-      for (int d = 0; d < D; ++d) s.u.component(d)[i] = u.component(d)[i] * vscale;
-      s.p.component(0)[i] = units_.pressure_to_physical(rho.component(0)[i]);
+    // Node by node, on all threads: taken at every check (the state a
+    // numerical failure saves), it is a pass over the fields worth a few
+    // percent of a tank2d run.
+    const auto n = static_cast<std::ptrdiff_t>(g.storage_size());
+    for (int d = 0; d < D; ++d) {
+      const double* in = u.component(d);
+      double* out = s.u.component(d);
+#pragma omp parallel for simd schedule(static)
+      for (std::ptrdiff_t i = 0; i < n; ++i) out[i] = in[i] * vscale;
     }
+    const double* r = rho.component(0);
+    double* p = s.p.component(0);
+    const lbm::UnitConverter units = units_;
+#pragma omp parallel for simd schedule(static)
+    for (std::ptrdiff_t i = 0; i < n; ++i) p[i] = units.pressure_to_physical(r[i]);
   }
   void summarize(nlohmann::json& j) const {
     const double drift = mass_drift();

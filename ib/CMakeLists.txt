@@ -2,8 +2,8 @@
 # and the section diagnostics. Knows the geometry and the grid-field types of
 # core, never a fluid's internals.
 add_library(vpump_ib kernels.cpp forces.cpp force_kernels.cpp section.cpp)
-# The two-pass force kernels reproduce the reference's roundings, with its one
-# fused multiply-add written out; no other contraction may be added there.
+# StructureForces reproduces the plain loops' roundings, with their fused
+# multiply-adds written out; no other contraction may be added there.
 # No errno from sqrt (its argument is a sum of squares), so that it vectorises.
 set_source_files_properties(force_kernels.cpp PROPERTIES COMPILE_OPTIONS "-ffp-contract=off;-fno-math-errno")
 add_library(vpump::ib ALIAS vpump_ib)

@@ -135,9 +135,10 @@ void advect_rows(const Lattice<D>& L, double inv2h, const double* ua, const std:
 /// The spectra of one stage's solve, as interleaved (re, im) doubles.
 template <int D>
 struct ModeArrays {
+  std::array<int, 3> n{1, 1, 1};    // modes per direction: n_x/2 + 1, n_y, n_z (x fastest)
   const double* lap = nullptr;      // Laplacian symbol per mode
   const double* inv_lap = nullptr;  // its inverse (0 for the mean mode)
-  std::array<const double*, D> grad{};  // forward-difference symbols
+  std::array<const double*, D> grad{};  // forward-difference symbols, per direction by wavenumber
   std::array<double*, D> rhs{};         // in: the right-hand side; out (Crank-Nicolson): the solution
   std::array<const double*, D> u_hat{}; // u^n (read by Crank-Nicolson only)
   std::array<double*, D> scaled{};      // out: the solution / grid size, c2r's input
@@ -149,40 +150,58 @@ struct ModeArrays {
 /// -conj(grad)); the solution v / (1 - alpha lam). Written in real arithmetic, one mode per
 /// SIMD lane (std::complex's products do not vectorise across modes).
 template <int D, bool CrankNicolson>
-void solve_modes(std::size_t modes, const ModeArrays<D>& a, double alpha, double norm) {
-#pragma omp parallel for simd schedule(static)
-  for (std::size_t m = 0; m < modes; ++m) {
-    const std::size_t re = 2 * m, im = re + 1;
-    const double lam = a.lap[m];
-    const double inv_denom = 1.0 / (1.0 - alpha * lam);
-    double vr[D], vi[D];
-    double div_r = 0.0, div_i = 0.0;
-    for (int d = 0; d < D; ++d) {
-      vr[d] = a.rhs[d][re];
-      vi[d] = a.rhs[d][im];
-      if constexpr (CrankNicolson) {
-        vr[d] += alpha * lam * a.u_hat[d][re];
-        vi[d] += alpha * lam * a.u_hat[d][im];
-      }
-      const double gr = a.grad[d][re], gi = a.grad[d][im];  // forward difference: faces -> centre
-      div_r += gr * vr[d] - gi * vi[d];
-      div_i += gr * vi[d] + gi * vr[d];
+void solve_modes(const ModeArrays<D>& a, double alpha, double norm) {
+  // By rows of modes along x: the y and z symbols are the row's constants.
+  const int nx = a.n[0], rows = a.n[1] * a.n[2];
+#pragma omp parallel for schedule(static)
+  for (int row = 0; row < rows; ++row) {
+    const int k[3] = {0, row % a.n[1], row / a.n[1]};
+    double row_gr[D], row_gi[D];
+    for (int d = 1; d < D; ++d) {
+      row_gr[d] = a.grad[d][2 * k[d]];
+      row_gi[d] = a.grad[d][2 * k[d] + 1];
     }
-    const double phi_r = div_r * a.inv_lap[m], phi_i = div_i * a.inv_lap[m];
-    for (int d = 0; d < D; ++d) {
-      const double gr = a.grad[d][re], gi = a.grad[d][im];  // minus the backward difference: conj(G)
-      const double sr = (vr[d] + (gr * phi_r + gi * phi_i)) * inv_denom;
-      const double si = (vi[d] + (gr * phi_i - gi * phi_r)) * inv_denom;
-      if constexpr (CrankNicolson) {
-        a.rhs[d][re] = sr;
-        a.rhs[d][im] = si;
+    const std::size_t m0 = static_cast<std::size_t>(row) * static_cast<std::size_t>(nx);
+#pragma omp simd
+    for (int kx = 0; kx < nx; ++kx) {
+      const std::size_t m = m0 + static_cast<std::size_t>(kx);
+      const std::size_t re = 2 * m, im = re + 1;
+      double gr[D], gi[D];
+      gr[0] = a.grad[0][2 * kx];
+      gi[0] = a.grad[0][2 * kx + 1];
+      for (int d = 1; d < D; ++d) {
+        gr[d] = row_gr[d];
+        gi[d] = row_gi[d];
       }
-      a.scaled[d][re] = sr * norm;
-      a.scaled[d][im] = si * norm;
-    }
-    if constexpr (CrankNicolson) {
-      a.phi[re] = phi_r;
-      a.phi[im] = phi_i;
+      const double lam = a.lap[m];
+      const double inv_denom = 1.0 / (1.0 - alpha * lam);
+      double vr[D], vi[D];
+      double div_r = 0.0, div_i = 0.0;
+      for (int d = 0; d < D; ++d) {
+        vr[d] = a.rhs[d][re];
+        vi[d] = a.rhs[d][im];
+        if constexpr (CrankNicolson) {
+          vr[d] += alpha * lam * a.u_hat[d][re];
+          vi[d] += alpha * lam * a.u_hat[d][im];
+        }
+        div_r += gr[d] * vr[d] - gi[d] * vi[d];  // forward difference: faces -> centre
+        div_i += gr[d] * vi[d] + gi[d] * vr[d];
+      }
+      const double phi_r = div_r * a.inv_lap[m], phi_i = div_i * a.inv_lap[m];
+      for (int d = 0; d < D; ++d) {  // minus the backward difference: conj(G)
+        const double sr = (vr[d] + (gr[d] * phi_r + gi[d] * phi_i)) * inv_denom;
+        const double si = (vi[d] + (gr[d] * phi_i - gi[d] * phi_r)) * inv_denom;
+        if constexpr (CrankNicolson) {
+          a.rhs[d][re] = sr;
+          a.rhs[d][im] = si;
+        }
+        a.scaled[d][re] = sr * norm;
+        a.scaled[d][im] = si * norm;
+      }
+      if constexpr (CrankNicolson) {
+        a.phi[re] = phi_r;
+        a.phi[im] = phi_i;
+      }
     }
   }
 }
@@ -223,7 +242,6 @@ Fluid<D>::Fluid(const Grid<D>& grid, double rho, double nu, double dt)
     u_hat_[d].assign(modes_, 0.0);
     work_hat_[d].assign(modes_, 0.0);
     rhat_[d].assign(modes_, 0.0);
-    grad_[d].resize(modes_);
   }
   phi_hat_.assign(modes_, 0.0);
   lap_.resize(modes_);
@@ -258,6 +276,12 @@ Fluid<D>::Fluid(const Grid<D>& grid, double rho, double nu, double dt)
   plans_->inverse = fftw_plan_dft_c2r(D, dims.data(), reinterpret_cast<fftw_complex*>(spec.data()), real.data(), flags);
   if (!plans_->forward || !plans_->inverse) throw std::runtime_error("FFTW could not plan the transforms");
 
+  const double inv_h = 1.0 / grid.h;
+  for (int d = 0; d < D; ++d) {
+    grad_[d].resize(d == 0 ? static_cast<std::size_t>(nxh) : static_cast<std::size_t>(grid.cells[d]));
+    for (std::size_t k = 0; k < grad_[d].size(); ++k)
+      grad_[d][k] = (std::polar(1.0, 2.0 * std::numbers::pi * static_cast<int>(k) / grid.cells[d]) - 1.0) * inv_h;
+  }
   for (std::size_t m = 0; m < modes_; ++m) {
     std::array<int, D> k{};
     std::size_t rest = m;
@@ -267,9 +291,6 @@ Fluid<D>::Fluid(const Grid<D>& grid, double rho, double nu, double dt)
       k[d] = static_cast<int>(rest % grid.cells[d]);
       rest /= grid.cells[d];
     }
-    const double inv_h = 1.0 / grid.h;
-    for (int d = 0; d < D; ++d)
-      grad_[d][m] = (std::polar(1.0, 2.0 * std::numbers::pi * k[d] / grid.cells[d]) - 1.0) * inv_h;
     lap_[m] = laplacian_symbol(k);
     inv_lap_[m] = lap_[m] != 0.0 ? 1.0 / lap_[m] : 0.0;
   }
@@ -277,6 +298,17 @@ Fluid<D>::Fluid(const Grid<D>& grid, double rho, double nu, double dt)
 
 template <int D>
 Fluid<D>::~Fluid() = default;
+
+template <int D>
+std::complex<double> Fluid<D>::grad_at(int a, std::size_t m) const {
+  const auto nxh = static_cast<std::size_t>(grid_.cells[0] / 2 + 1);
+  std::size_t k = m % nxh, rest = m / nxh;
+  for (int d = 1; d <= a; ++d) {
+    k = rest % static_cast<std::size_t>(grid_.cells[d]);
+    rest /= static_cast<std::size_t>(grid_.cells[d]);
+  }
+  return grad_[a][k];
+}
 
 template <int D>
 double Fluid<D>::laplacian_symbol(const std::array<int, D>& k) const {
@@ -435,6 +467,8 @@ void Fluid<D>::advance(const VectorField<D>& advecting, const VectorField<D>& fo
   const double alpha = (crank_nicolson ? 0.5 : 1.0) * dt_stage * nu_;
   const double norm = 1.0 / static_cast<double>(grid_.size());
   ModeArrays<D> arrays;
+  arrays.n[0] = grid_.cells[0] / 2 + 1;
+  for (int d = 1; d < D; ++d) arrays.n[d] = grid_.cells[d];
   arrays.lap = lap_.data();
   arrays.inv_lap = inv_lap_.data();
   arrays.phi = reinterpret_cast<double*>(phi_hat_.data());
@@ -444,8 +478,8 @@ void Fluid<D>::advance(const VectorField<D>& advecting, const VectorField<D>& fo
     arrays.u_hat[d] = reinterpret_cast<const double*>(u_hat_[d].data());
     arrays.scaled[d] = reinterpret_cast<double*>(work_hat_[d].data());
   }
-  if (crank_nicolson) solve_modes<D, true>(modes_, arrays, alpha, norm);
-  else solve_modes<D, false>(modes_, arrays, alpha, norm);
+  if (crank_nicolson) solve_modes<D, true>(arrays, alpha, norm);
+  else solve_modes<D, false>(arrays, alpha, norm);
   if (crank_nicolson) {
     // u^{n+1} = u** - (dt/rho) G p^{n+1/2}, so p = rho phi / dt.
     pressure_valid_ = false;
@@ -468,10 +502,10 @@ void Fluid<D>::set_velocity(const VectorField<D>& u) {
   const double norm = 1.0 / static_cast<double>(grid_.size());
   for (std::size_t m = 0; m < modes_; ++m) {
     cplx div = 0.0;
-    for (int a = 0; a < D; ++a) div += grad_[a][m] * uh[a][m];
+    for (int a = 0; a < D; ++a) div += grad_at(a, m) * uh[a][m];
     const cplx phi = div * inv_lap_[m];
     for (int a = 0; a < D; ++a) {
-      uh[a][m] += std::conj(grad_[a][m]) * phi;
+      uh[a][m] += std::conj(grad_at(a, m)) * phi;
       work_hat_[a][m] = uh[a][m] * norm;
     }
   }

@@ -108,9 +108,13 @@ class Fluid {
   double phi_scale_ = 0.0;
   std::array<std::vector<std::complex<double>>, D> u_hat_, work_hat_, rhat_;
   std::vector<std::complex<double>> phi_hat_;
-  // Per mode, per direction: the forward difference's symbol (e^{i theta_a k_a} - 1) / h;
-  // the backward difference's is minus its conjugate.
+  // Per direction a, per wavenumber k_a (0 .. n_x/2 in x, 0 .. n_a - 1 else):
+  // the forward difference's symbol (e^{i theta_a k_a} - 1) / h, the same for
+  // every mode with that k_a (a table per direction, not per mode: the solve
+  // reads D spectra fewer); the backward difference's is minus its conjugate.
   std::array<std::vector<std::complex<double>>, D> grad_;
+  /// The symbol of direction a at mode m.
+  [[nodiscard]] std::complex<double> grad_at(int a, std::size_t m) const;
   std::vector<double> lap_;      // Laplacian symbol per mode
   std::vector<double> inv_lap_;  // 1 / lap_, and 0 for the mean mode (lap_ = 0)
   /// Points ub[b] at u_b averaged to the a-faces (the scratch averaged_[a D + b],

@@ -23,14 +23,21 @@
 //                  model's IB stencils, as the runs do between their checks.
 //  - ib/<model>:   stencil update, spreading and interpolation on the model's
 //                  own structure and grid, ns per marker.
+//  - ib/<model>/forces: the structure forces as the runs make them
+//                  (StructureForces) and by the plain loops (forces_reference).
 //  - spectral/<model>: one midpoint step against the 4 D FFTs it performs,
 //                  timed apart and (interleaved) by turns in one loop.
+//  - core/<cpu>:   the D2Q9 512x128 step on one thread pinned to each CPU this
+//                  process may run on: whether the cores are equally fast
+//                  (on the project's VM they are not, which bounds every
+//                  statically divided loop on two threads).
 // The table goes to stdout; --json prints the JSON instead (keys in
 // spec/interface.md: stream_triad_gbs, d2q9.mlups, d2q9.bound_mlups,
 // d3q19.mlups, d3q19.bound_mlups, ib.ns_per_marker, and more).
 #include <benchmark/benchmark.h>
 #include <fftw3.h>
 #include <omp.h>
+#include <sched.h>
 
 #include <array>
 #include <chrono>
@@ -209,6 +216,36 @@ void ib(benchmark::State& state, IbCase<D> (*make)(), int part) {
   state.counters["ns_per_marker"] = benchmark::Counter(markers * state.iterations() / 1e9,
                                                        benchmark::Counter::kIsRate | benchmark::Counter::kInvert);
   state.counters["markers"] = markers;
+}
+
+/// The CPUs this process may run on (empty where that cannot be told).
+std::vector<int> allowed_cpus() {
+  std::vector<int> cpus;
+  cpu_set_t set;
+  CPU_ZERO(&set);
+  if (sched_getaffinity(0, sizeof set, &set) != 0) return cpus;
+  for (int c = 0; c < CPU_SETSIZE; ++c)
+    if (CPU_ISSET(c, &set)) cpus.push_back(c);
+  return cpus;
+}
+
+/// The tank2d grid's LBM step on one thread pinned to `cpu`; the affinity is
+/// put back afterwards. Skipped where the thread cannot be pinned.
+void core_step(benchmark::State& state, int cpu, Grid<2> grid) {
+  omp_set_num_threads(1);
+  cpu_set_t before, one;
+  CPU_ZERO(&one);
+  CPU_SET(cpu, &one);
+  if (sched_getaffinity(0, sizeof before, &before) != 0 || sched_setaffinity(0, sizeof one, &one) != 0) {
+    state.SkipWithError("cannot pin the thread");
+    return;
+  }
+  {
+    lbm::Fluid<lbm::D2Q9> fluid(grid, {lbm::CollisionKind::regularized, 0.51, 3.0 / 16, lbm::Precision::double_});
+    fluid.step();
+    for (auto _ : state) fluid.step();
+  }
+  sched_setaffinity(0, sizeof before, &before);
 }
 
 /// A spectral fluid with a velocity to work on, as the step benchmarks use it.
@@ -390,6 +427,13 @@ int main(int argc, char** argv) {
   reg("spectral/loop3d/ffts", [=](benchmark::State& s) { spectral_ffts<3>(s, grid3(32, 128, 64, h3)); });
   reg("spectral/tank2d/interleaved", [=](benchmark::State& s) { spectral_interleaved<2>(s, grid2(512, 128, h2)); });
   reg("spectral/loop3d/interleaved", [=](benchmark::State& s) { spectral_interleaved<3>(s, grid3(32, 128, 64, h3)); });
+  const std::vector<int> cpus = allowed_cpus();
+  for (int cpu : cpus)
+    benchmark::RegisterBenchmark(("core/" + std::to_string(cpu)).c_str(),
+                                 [=](benchmark::State& s) { core_step(s, cpu, grid2(512, 128, h2)); })
+        ->UseRealTime()
+        ->MinTime(min_time)
+        ->Unit(benchmark::kMillisecond);
 
   std::fprintf(stderr, "vpump_bench: %d thread(s) at most; wall time per iteration:\n", tmax);
   Collector collector;
@@ -474,6 +518,20 @@ int main(int argc, char** argv) {
       s["step_over_ffts_interleaved" + suffix] = get("spectral/" + model + "/interleaved" + at, "step_over_ffts");
     }
   }
+  // The cores one by one: the same one-thread step pinned to each.
+  {
+    nlohmann::json& c = out["cores"];
+    c["cpus"] = cpus;
+    std::vector<double> ms;
+    for (int cpu : cpus) ms.push_back(1e3 * get("core/" + std::to_string(cpu), ""));
+    c["d2q9_512x128_step_ms"] = ms;
+    double lo = INFINITY, hi = 0.0;
+    for (double m : ms) {
+      lo = std::min(lo, m);
+      hi = std::max(hi, m);
+    }
+    c["slowest_over_fastest"] = ms.empty() ? nlohmann::json(nullptr) : nlohmann::json(hi / lo);
+  }
   // The headline: spreading plus interpolation plus stencils per marker, tank2d.
   out["ib"]["ns_per_marker"] = out["ib"]["tank2d"]["ns_per_marker"];
 
@@ -527,6 +585,15 @@ int main(int argc, char** argv) {
                s["step_ms_1thread"].get<double>(), s["ffts_ms_1thread"].get<double>(),
                s["step_over_ffts_1thread"].get<double>(), s["step_over_ffts_interleaved"].get<double>(),
                s["step_over_ffts_interleaved_1thread"].get<double>());
+  }
+  const auto& c = out["cores"];
+  if (!c["slowest_over_fastest"].is_null()) {
+    std::string each;
+    for (std::size_t i = 0; i < c["cpus"].size(); ++i)
+      each += fmt::format("{}cpu {} {:.3f}", i ? ", " : "", c["cpus"][i].get<int>(),
+                          c["d2q9_512x128_step_ms"][i].get<double>());
+    fmt::print("  cores: the D2Q9 512x128 step on one thread pinned to each, ms: {}; the slowest {:.2f}x the fastest\n",
+               each, c["slowest_over_fastest"].get<double>());
   }
   return 0;
 }

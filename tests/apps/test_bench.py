@@ -4,7 +4,7 @@
 Asserted: every key of spec/interface.md is there and finite and positive; the
 in-place bound is the update bandwidth over 2 Q 8 B (twice that for single
 precision populations); every kernel (double, single, in cache), IB (the structure forces
-included, as the runs make them and by the plain loops) and spectral figure is measured (finite, positive); the IB cases use the models'
+included, as the runs make them and by the plain loops) and spectral figure is measured, and the step on each core (finite, positive); the IB cases use the models'
 own structures. No speed is asserted: speeds belong in docs/performance.md.
 --quick is a smoke test of the tool, not a measurement.
 """
@@ -49,4 +49,9 @@ for model in ("tank2d", "loop3d"):
         < 1e-9 * ib["ns_per_marker"], ib
     for key in ("forces_ns_per_marker", "forces_ns_per_marker_1thread", "forces_reference_ns_per_marker"):
         assert math.isfinite(ib[key]) and ib[key] > 0, (model, key, ib)
+# the cores one by one: a step time per CPU this process may run on, and their spread
+c = j["cores"]
+assert len(c["cpus"]) >= 1 and len(c["d2q9_512x128_step_ms"]) == len(c["cpus"]), c
+assert all(math.isfinite(v) and v > 0 for v in c["d2q9_512x128_step_ms"]), c
+assert abs(c["slowest_over_fastest"] - max(c["d2q9_512x128_step_ms"]) / min(c["d2q9_512x128_step_ms"])) < 1e-9, c
 print("vpump_bench --quick --json: all keys present and consistent")

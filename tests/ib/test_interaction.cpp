@@ -137,7 +137,7 @@ void random_markers(const Grid<D>& g, int markers, std::mt19937& rng, Points<D>&
 /// Coloured parallel spreading against the serial oracle: equal to rounding
 /// (the same sums in another order: each node gets at most markers * 16
 /// (2D) or 64 (3D) terms of size |F| dA / h^D, so the difference is a few ulps
-/// of the largest node value), and bitwise the same on 1 and 2 threads.
+/// of the largest node value), and bitwise the same on 1, 2 and 3 threads.
 template <int D>
 void check_coloured_spread(std::array<int, D> cells, int markers) {
   Grid<D> g;
@@ -151,18 +151,22 @@ void check_coloured_spread(std::array<int, D> cells, int markers) {
   const Stencils<D> st(kernel, g, X);
   ASSERT_GE(st.slabs(), 2);
   ASSERT_EQ(st.slabs() % 2, 0);
-  VectorField<D> plain(g), one(g), two(g);
+  VectorField<D> plain(g), one(g), two(g), three(g);
   spread_reference(st, F, dA, plain);
   omp_set_num_threads(1);
   spread(st, F, dA, one);
   omp_set_num_threads(2);
   spread(st, F, dA, two);
+  omp_set_num_threads(3);  // more threads than a colour has slab pairs in 3D: some get none
+  spread(st, F, dA, three);
+  omp_set_num_threads(2);
   double worst = 0.0, largest = 0.0;
   for (int d = 0; d < D; ++d)
     for (std::size_t i = 0; i < g.storage_size(); ++i) {
       worst = std::max(worst, std::abs(one.component(d)[i] - plain.component(d)[i]));
       largest = std::max(largest, std::abs(plain.component(d)[i]));
       ASSERT_EQ(one.component(d)[i], two.component(d)[i]) << "component " << d << " node " << i;
+      ASSERT_EQ(one.component(d)[i], three.component(d)[i]) << "component " << d << " node " << i << ", 3 threads";
     }
   EXPECT_GT(largest, 0.0);
   EXPECT_LE(worst, 1e-13 * largest);

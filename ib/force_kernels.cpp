@@ -28,7 +28,8 @@ StructureForces<D>::StructureForces(const Structure<D>& s)
     : points_(s.size()), links_(s.links.size()), bends_(s.bends.size()) {
   auto check = [&](int point) {
     if (point < 0 || point >= points_)
-      throw std::invalid_argument(fmt::format("StructureForces: point {} of a link or bend is not in the structure", point));
+      throw std::invalid_argument(
+          fmt::format("StructureForces: point {} of a link or bend is not in the structure", point));
   };
   for (const Link& l : s.links) {
     check(l.i);
@@ -98,72 +99,74 @@ void StructureForces<D>::compute(const Structure<D>& s, Points<D>& F) {
       double* const ai = in + D * kChunk;
       double* const aj = ai + kChunk;
       double* const ak = aj + kChunk;
-      for (const Run& run : sh.links)
-      for (std::size_t l0 = run.begin; l0 < run.end; l0 += kChunk) {
-        const std::size_t n = std::min(kChunk, run.end - l0);
-        const Link* chunk = links + l0;
-        // The loads by point index, one link at a time (the compiler's gathers
-        // are off on this CPU family, and then the arithmetic would not vectorise).
-        for (std::size_t l = 0; l < n; ++l) {
-          const std::ptrdiff_t i = chunk[l].i, j = chunk[l].j;
-          for (int d = 0; d < D; ++d) dx[d * kChunk + l] = X[D * j + d] - X[D * i + d];
-          ai[l] = dA[i];
-          aj[l] = dA[j];
-        }
-#pragma omp simd
-        for (std::size_t l = 0; l < n; ++l) {
-          double sq = dx[l] * dx[l] + dx[kChunk + l] * dx[kChunk + l];
-          if constexpr (D == 3) sq = std::fma(dx[2 * kChunk + l], dx[2 * kChunk + l], sq);
-          const double len = std::sqrt(sq);
-          const double safe = len == 0.0 ? 1.0 : len;  // keeps a skipped lane finite
-          const double tension = (safe / chunk[l].rest - 1.0) * chunk[l].stiffness;
-          const double per_length = tension / safe;
-          for (int d = 0; d < D; ++d) {
-            const double pull = per_length * dx[d * kChunk + l];
-            term[d * kChunk + l] = pull / ai[l];
-            term[(D + d) * kChunk + l] = pull / aj[l];
+      for (const Run& run : sh.links) {
+        for (std::size_t l0 = run.begin; l0 < run.end; l0 += kChunk) {
+          const std::size_t n = std::min(kChunk, run.end - l0);
+          const Link* chunk = links + l0;
+          // The loads by point index, one link at a time (the compiler's gathers
+          // are off on this CPU family, and then the arithmetic would not vectorise).
+          for (std::size_t l = 0; l < n; ++l) {
+            const std::ptrdiff_t i = chunk[l].i, j = chunk[l].j;
+            for (int d = 0; d < D; ++d) dx[d * kChunk + l] = X[D * j + d] - X[D * i + d];
+            ai[l] = dA[i];
+            aj[l] = dA[j];
           }
-          in[l] = len;  // dx's first row is read no more
-        }
-        for (std::size_t l = 0; l < n; ++l) {
-          if (in[l] == 0.0) continue;  // a zero length: the plain loop skips the link
-          const std::ptrdiff_t i = chunk[l].i, j = chunk[l].j;
-          if (mine(i))
-            for (int d = 0; d < D; ++d) f[D * i + d] += term[d * kChunk + l];
-          if (mine(j))
-            for (int d = 0; d < D; ++d) f[D * j + d] -= term[(D + d) * kChunk + l];
+#pragma omp simd
+          for (std::size_t l = 0; l < n; ++l) {
+            double sq = dx[l] * dx[l] + dx[kChunk + l] * dx[kChunk + l];
+            if constexpr (D == 3) sq = std::fma(dx[2 * kChunk + l], dx[2 * kChunk + l], sq);
+            const double len = std::sqrt(sq);
+            const double safe = len == 0.0 ? 1.0 : len;  // keeps a skipped lane finite
+            const double tension = (safe / chunk[l].rest - 1.0) * chunk[l].stiffness;
+            const double per_length = tension / safe;
+            for (int d = 0; d < D; ++d) {
+              const double pull = per_length * dx[d * kChunk + l];
+              term[d * kChunk + l] = pull / ai[l];
+              term[(D + d) * kChunk + l] = pull / aj[l];
+            }
+            in[l] = len;  // dx's first row is read no more
+          }
+          for (std::size_t l = 0; l < n; ++l) {
+            if (in[l] == 0.0) continue;  // a zero length: the plain loop skips the link
+            const std::ptrdiff_t i = chunk[l].i, j = chunk[l].j;
+            if (mine(i))
+              for (int d = 0; d < D; ++d) f[D * i + d] += term[d * kChunk + l];
+            if (mine(j))
+              for (int d = 0; d < D; ++d) f[D * j + d] -= term[(D + d) * kChunk + l];
+          }
         }
       }
-      for (const Run& run : sh.bends)
-      for (std::size_t b0 = run.begin; b0 < run.end; b0 += kChunk) {
-        const std::size_t n = std::min(kChunk, run.end - b0);
-        const Bend* chunk = bends + b0;
-        for (std::size_t b = 0; b < n; ++b) {
-          const std::ptrdiff_t i = chunk[b].i, j = chunk[b].j, k = chunk[b].k;
-          const double* r = rest + D * (b0 + b);
-          for (int d = 0; d < D; ++d)
-            dx[d * kChunk + b] = std::fma(-2.0, X[D * j + d], X[D * i + d]) + X[D * k + d] - r[d];
-          ai[b] = dA[i];
-          aj[b] = dA[j];
-          ak[b] = dA[k];
-        }
-#pragma omp simd
-        for (std::size_t b = 0; b < n; ++b) {
-          for (int d = 0; d < D; ++d) {
-            const double g = dx[d * kChunk + b] * chunk[b].stiffness;
-            term[d * kChunk + b] = g / ai[b];
-            term[(D + d) * kChunk + b] = (g + g) / aj[b];
-            term[(2 * D + d) * kChunk + b] = g / ak[b];
+      for (const Run& run : sh.bends) {
+        for (std::size_t b0 = run.begin; b0 < run.end; b0 += kChunk) {
+          const std::size_t n = std::min(kChunk, run.end - b0);
+          const Bend* chunk = bends + b0;
+          for (std::size_t b = 0; b < n; ++b) {
+            const std::ptrdiff_t i = chunk[b].i, j = chunk[b].j, k = chunk[b].k;
+            const double* r = rest + D * (b0 + b);
+            for (int d = 0; d < D; ++d)
+              dx[d * kChunk + b] = std::fma(-2.0, X[D * j + d], X[D * i + d]) + X[D * k + d] - r[d];
+            ai[b] = dA[i];
+            aj[b] = dA[j];
+            ak[b] = dA[k];
           }
-        }
-        for (std::size_t b = 0; b < n; ++b) {
-          const std::ptrdiff_t i = chunk[b].i, j = chunk[b].j, k = chunk[b].k;
-          if (mine(i))
-            for (int d = 0; d < D; ++d) f[D * i + d] -= term[d * kChunk + b];
-          if (mine(j))
-            for (int d = 0; d < D; ++d) f[D * j + d] += term[(D + d) * kChunk + b];
-          if (mine(k))
-            for (int d = 0; d < D; ++d) f[D * k + d] -= term[(2 * D + d) * kChunk + b];
+#pragma omp simd
+          for (std::size_t b = 0; b < n; ++b) {
+            for (int d = 0; d < D; ++d) {
+              const double g = dx[d * kChunk + b] * chunk[b].stiffness;
+              term[d * kChunk + b] = g / ai[b];
+              term[(D + d) * kChunk + b] = (g + g) / aj[b];
+              term[(2 * D + d) * kChunk + b] = g / ak[b];
+            }
+          }
+          for (std::size_t b = 0; b < n; ++b) {
+            const std::ptrdiff_t i = chunk[b].i, j = chunk[b].j, k = chunk[b].k;
+            if (mine(i))
+              for (int d = 0; d < D; ++d) f[D * i + d] -= term[d * kChunk + b];
+            if (mine(j))
+              for (int d = 0; d < D; ++d) f[D * j + d] += term[(D + d) * kChunk + b];
+            if (mine(k))
+              for (int d = 0; d < D; ++d) f[D * k + d] -= term[(2 * D + d) * kChunk + b];
+          }
         }
       }
     }

@@ -159,7 +159,8 @@ namespace {
 /// F's bits against G's.
 template <int D>
 bool same_bits(const Points<D>& F, const Points<D>& G) {
-  return F.size() == G.size() && std::memcmp(F.data(), G.data(), sizeof(double) * static_cast<std::size_t>(F.size())) == 0;
+  return F.size() == G.size() &&
+         std::memcmp(F.data(), G.data(), sizeof(double) * static_cast<std::size_t>(F.size())) == 0;
 }
 
 /// StructureForces against compute_forces (the plain loops), bit for bit, on

@@ -11,13 +11,13 @@
 // with c_qa = 0 is skipped at compile time, c_qa = +-1 becomes an add or a
 // subtract, and the same code runs on W nodes per instruction.
 //
-// For BGK and TRT the arithmetic is the reference's, term by term and in the
-// same order, minus the terms that are exactly zero (the regularised policy is
-// rewritten to need fewer flops and agrees to rounding; see below). The results therefore equal the
-// reference to the last bit, up to the sign of zeros, as long as the compiler
-// does not contract a * b + c into FMAs (it would do so differently in the
-// scalar, the vector and the AA pattern's two sweeps): lbm/CMakeLists.txt
-// compiles the kernels with -ffp-contract=off. `FastKernel.*` asserts it.
+// The collisions are rewritten in Hermite form, pair by pair of opposite
+// velocities, to need about a third of the reference's flops (see two_rate
+// and Regularized below); they agree with the reference to rounding. The
+// kernels are compiled without contraction of a * b + c into FMAs
+// (lbm/CMakeLists.txt): the compiler would contract the same node code
+// differently in the scalar, the vector and the AA pattern's two sweeps, and
+// a run's bits would depend on how often its layout is put back.
 #include <array>
 #include <utility>
 
@@ -175,16 +175,68 @@ inline __attribute__((always_inline)) void guo_source(const Moments<T>& m, std::
   });
 }
 
+/// BGK and TRT in the Hermite form of the regularised policy below: the
+/// equilibrium is w (rho + 3 c.(rho u) + 4.5 Q : rho u u) and Guo's source
+/// w (3 c.F + 4.5 Q : (u F + F u)), Q_q = c_q c_q - cs2 I. With even and odd
+/// rates wp and wm (BGK: both 1/tau) and source weights pp = 1 - wp/2,
+/// pm = 1 - wm/2, the post-collision pair q, opp(q) is
+///   f_q = (1 - wp) f+ + (1 - wm) f- + w (t + 4.5 c.A.c) + 3 w c.B,
+///   f_o = (1 - wp) f+ - (1 - wm) f- + w (t + 4.5 c.A.c) - 3 w c.B,
+/// f+- = (f_q +- f_o) / 2, A = wp rho u u + pp (u F + F u), B = wm rho u + pm F,
+/// t = wp rho - 4.5 cs2 tr A: A, B and t once per node, a handful of flops per
+/// pair (the plain form costs about three times as many). Equal to the plain
+/// policies in exact arithmetic; in floating point to rounding (FastKernel.*).
+template <class L, class T>
+inline __attribute__((always_inline)) void two_rate(std::array<T, L::Q>& f, const Moments<T>& m, double wp,
+                                                    double wm) {
+  constexpr int D = L::D;
+  constexpr auto slot = [](int a, int b) { return a * 3 - a * (a - 1) / 2 + (b - a); };
+  const double pp = 1.0 - 0.5 * wp, pm = 1.0 - 0.5 * wm;
+  std::array<T, 6> A{};
+  std::array<T, 3> B{};
+  T trace{};
+  unroll<D>([&](auto a) {
+    B[a] = wm * (m.rho * m.u[a]) + pm * m.F[a];
+    unroll<D - a>([&](auto bb) {
+      constexpr int b = a + bb;
+      A[slot(a, b)] = wp * (m.rho * m.u[a] * m.u[b]) + pp * (m.u[a] * m.F[b] + m.F[a] * m.u[b]);
+      if constexpr (a == b) trace += A[slot(a, b)];
+    });
+  });
+  // The off-diagonal entries enter c.A.c twice.
+  unroll<D>([&](auto a) {
+    unroll<D - a - 1>([&](auto bb) { A[slot(a, a + 1 + bb)] *= 2.0; });
+  });
+  const T t = wp * m.rho - 4.5 * L::cs2 * trace;
+  const double keep_p = 1.0 - wp, keep_m = 1.0 - wm;
+  unroll<L::Q>([&](auto q) {
+    constexpr int o = L::opp[q];
+    if constexpr (q == 0) {
+      f[0] = keep_p * f[0] + L::w[0] * t;
+    } else if constexpr (q < o) {
+      T cac{};
+      unroll<D>([&](auto a) {
+        unroll<D - a>([&](auto bb) {
+          constexpr int b = a + bb;
+          add_scaled<L::c[q][a] * L::c[q][b]>(cac, A[slot(a, b)]);
+        });
+      });
+      T cb;
+      dot_c<L, q>(B, cb);
+      const T even = L::w[q] * (t + 4.5 * cac), odd = (3.0 * L::w[q]) * cb;
+      const T fp = keep_p * (0.5 * (f[q] + f[o])), fm = keep_m * (0.5 * (f[q] - f[o]));
+      f[q] = (fp + fm) + (even + odd);
+      f[o] = (fp - fm) + (even - odd);
+    }
+  });
+}
+
 /// The policies, with the parameters of their collision.hpp counterparts.
 struct BGK {
   double tau = 1.0;
   template <class L, class T>
   inline __attribute__((always_inline)) void apply(std::array<T, L::Q>& f, const Moments<T>& m) const {
-    std::array<T, L::Q> feq, S;
-    equilibrium<L>(m, feq);
-    guo_source<L>(m, S);
-    const double omega = 1.0 / tau, pref = 1.0 - 0.5 * omega;
-    unroll<L::Q>([&](auto q) { f[q] += -omega * (f[q] - feq[q]) + pref * S[q]; });
+    two_rate<L>(f, m, 1.0 / tau, 1.0 / tau);
   }
 };
 
@@ -193,18 +245,7 @@ struct TRT {
   double magic = 3.0 / 16.0;
   template <class L, class T>
   inline __attribute__((always_inline)) void apply(std::array<T, L::Q>& f, const Moments<T>& m) const {
-    std::array<T, L::Q> feq, S, out;
-    equilibrium<L>(m, feq);
-    guo_source<L>(m, S);
-    const double wp = 1.0 / tau, wm = 1.0 / (0.5 + magic / (tau - 0.5));
-    unroll<L::Q>([&](auto q) {
-      constexpr int o = L::opp[q];
-      const T fp = 0.5 * (f[q] + f[o]), fm = 0.5 * (f[q] - f[o]);
-      const T ep = 0.5 * (feq[q] + feq[o]), em = 0.5 * (feq[q] - feq[o]);
-      const T sp = 0.5 * (S[q] + S[o]), sm = 0.5 * (S[q] - S[o]);
-      out[q] = f[q] - wp * (fp - ep) - wm * (fm - em) + (1.0 - 0.5 * wp) * sp + (1.0 - 0.5 * wm) * sm;
-    });
-    f = out;
+    two_rate<L>(f, m, 1.0 / tau, 1.0 / (0.5 + magic / (tau - 0.5)));
   }
 };
 

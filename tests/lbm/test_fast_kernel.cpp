@@ -1,10 +1,7 @@
 // The fast kernel (lbm/node.hpp) against the plain reference kernel
-// (lbm/collision.hpp), for every collision on both lattices. For BGK and TRT
-// the fast kernel does the reference's arithmetic minus the products with
-// zero, in the same order, and both are compiled without FMA contraction
-// (lbm/CMakeLists.txt), so they must agree exactly (== treats -0 and +0 as
-// equal), with or without -march=native. The fast regularised collision is
-// an equivalent rewriting with a third of the flops (node.hpp), so it agrees
+// (lbm/collision.hpp), for every collision on both lattices. The fast
+// collisions are equivalent rewritings with about a third of the flops (the
+// Hermite form, pair by pair of opposite velocities; node.hpp), so they agree
 // to rounding: each step rounds each value a few dozen times at 1.1e-16
 // relative, so 40 steps bound the drift near 1e-13 on rho ~ 1; the test
 // allows 1e-12.
@@ -67,11 +64,12 @@ void expect_same_as_reference(const Grid<L::D>& g, CollisionKind kind, int steps
     plain.update_macroscopic();
   }
   // Single storage: the plain kernel runs on the widened populations and its
-  // result is rounded to storage as the fast kernel's is, so BGK and TRT
-  // agree exactly again; the regularised rewriting's 1e-16 differences can
-  // flip the rounding of a stored deviation (about 1e-10 of rho).
+  // result is rounded to storage as the fast kernel's is; the rewriting's
+  // 1e-16 differences can flip the rounding of a stored deviation (about
+  // 1e-10 of rho).
   const bool single = precision == Precision::single;
-  const double tolerance = kind == CollisionKind::regularized ? (single ? 1e-8 : 1e-12) : 0.0;
+  const double tolerance = single ? 1e-8 : 1e-12;
+  (void)kind;
   std::size_t differ = 0, nonzero = 0;
   double worst = 0.0;
   auto compare = [&](double a, double b) {

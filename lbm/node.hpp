@@ -147,34 +147,6 @@ inline __attribute__((always_inline)) void moments(const std::array<T, L::Q>& f,
   for (int d = 0; d < L::D; ++d) m.u[d] = (mom[d] + 0.5 * F[d]) / m.rho;
 }
 
-template <class L, class T>
-inline __attribute__((always_inline)) void dot(const std::array<T, 3>& a, const std::array<T, 3>& b, T& s) {
-  s = a[0] * b[0];
-  unroll<L::D - 1>([&](auto d) { s += a[d + 1] * b[d + 1]; });
-}
-
-template <class L, class T>
-inline __attribute__((always_inline)) void equilibrium(const Moments<T>& m, std::array<T, L::Q>& feq) {
-  T usq;
-  dot<L>(m.u, m.u, usq);
-  unroll<L::Q>([&](auto q) {
-    T cu;
-    dot_c<L, q>(m.u, cu);
-    feq[q] = L::w[q] * m.rho * (1.0 + 3.0 * cu + 4.5 * cu * cu - 1.5 * usq);
-  });
-}
-
-template <class L, class T>
-inline __attribute__((always_inline)) void guo_source(const Moments<T>& m, std::array<T, L::Q>& S) {
-  T uF, cu, cF;
-  dot<L>(m.u, m.F, uF);
-  unroll<L::Q>([&](auto q) {
-    dot_c<L, q>(m.u, cu);
-    dot_c<L, q>(m.F, cF);
-    S[q] = L::w[q] * (3.0 * (cF - uF) + 9.0 * cu * cF);
-  });
-}
-
 /// BGK and TRT in the Hermite form of the regularised policy below: the
 /// equilibrium is w (rho + 3 c.(rho u) + 4.5 Q : rho u u) and Guo's source
 /// w (3 c.F + 4.5 Q : (u F + F u)), Q_q = c_q c_q - cs2 I. With even and odd

@@ -147,6 +147,35 @@ inline __attribute__((always_inline)) void moments(const std::array<T, L::Q>& f,
   for (int d = 0; d < L::D; ++d) m.u[d] = (mom[d] + 0.5 * F[d]) / m.rho;
 }
 
+/// Symmetric tensors packed, a <= b: (0,0) (0,1) (0,2) (1,1) (1,2) (2,2).
+constexpr int sym_slot(int a, int b) { return a * 3 - a * (a - 1) / 2 + (b - a); }
+
+/// The off-diagonal entries of A enter c.A.c twice: doubled once per node.
+template <int D, class T>
+inline __attribute__((always_inline)) void double_off_diagonal(std::array<T, 6>& A) {
+  unroll<D>([&](auto a) {
+    unroll<D - a - 1>([&](auto bb) { A[sym_slot(a, a + 1 + bb)] *= 2.0; });
+  });
+}
+
+/// The Hermite parts of velocity q (q < opp(q)): even = w (t + 4.5 c.A.c) and
+/// odd = 3 w c.B, shared by the pair q, opp(q) (A with doubled off-diagonals).
+template <class L, int q, class T>
+inline __attribute__((always_inline)) void hermite_parts(const std::array<T, 6>& A, const std::array<T, 3>& B,
+                                                         const T& t, T& even, T& odd) {
+  T cac{};
+  unroll<L::D>([&](auto a) {
+    unroll<L::D - a>([&](auto bb) {
+      constexpr int b = a + bb;
+      add_scaled<L::c[q][a] * L::c[q][b]>(cac, A[sym_slot(a, b)]);
+    });
+  });
+  T cb;
+  dot_c<L, q>(B, cb);
+  even = L::w[q] * (t + 4.5 * cac);
+  odd = (3.0 * L::w[q]) * cb;
+}
+
 /// BGK and TRT in the Hermite form of the regularised policy below: the
 /// equilibrium is w (rho + 3 c.(rho u) + 4.5 Q : rho u u) and Guo's source
 /// w (3 c.F + 4.5 Q : (u F + F u)), Q_q = c_q c_q - cs2 I. With even and odd
@@ -162,7 +191,6 @@ template <class L, class T>
 inline __attribute__((always_inline)) void two_rate(std::array<T, L::Q>& f, const Moments<T>& m, double wp,
                                                     double wm) {
   constexpr int D = L::D;
-  constexpr auto slot = [](int a, int b) { return a * 3 - a * (a - 1) / 2 + (b - a); };
   const double pp = 1.0 - 0.5 * wp, pm = 1.0 - 0.5 * wm;
   std::array<T, 6> A{};
   std::array<T, 3> B{};
@@ -171,14 +199,11 @@ inline __attribute__((always_inline)) void two_rate(std::array<T, L::Q>& f, cons
     B[a] = wm * (m.rho * m.u[a]) + pm * m.F[a];
     unroll<D - a>([&](auto bb) {
       constexpr int b = a + bb;
-      A[slot(a, b)] = wp * (m.rho * m.u[a] * m.u[b]) + pp * (m.u[a] * m.F[b] + m.F[a] * m.u[b]);
-      if constexpr (a == b) trace += A[slot(a, b)];
+      A[sym_slot(a, b)] = wp * (m.rho * m.u[a] * m.u[b]) + pp * (m.u[a] * m.F[b] + m.F[a] * m.u[b]);
+      if constexpr (a == b) trace += A[sym_slot(a, b)];
     });
   });
-  // The off-diagonal entries enter c.A.c twice.
-  unroll<D>([&](auto a) {
-    unroll<D - a - 1>([&](auto bb) { A[slot(a, a + 1 + bb)] *= 2.0; });
-  });
+  double_off_diagonal<D>(A);
   const T t = wp * m.rho - 4.5 * L::cs2 * trace;
   const double keep_p = 1.0 - wp, keep_m = 1.0 - wm;
   unroll<L::Q>([&](auto q) {
@@ -186,16 +211,8 @@ inline __attribute__((always_inline)) void two_rate(std::array<T, L::Q>& f, cons
     if constexpr (q == 0) {
       f[0] = keep_p * f[0] + L::w[0] * t;
     } else if constexpr (q < o) {
-      T cac{};
-      unroll<D>([&](auto a) {
-        unroll<D - a>([&](auto bb) {
-          constexpr int b = a + bb;
-          add_scaled<L::c[q][a] * L::c[q][b]>(cac, A[slot(a, b)]);
-        });
-      });
-      T cb;
-      dot_c<L, q>(B, cb);
-      const T even = L::w[q] * (t + 4.5 * cac), odd = (3.0 * L::w[q]) * cb;
+      T even, odd;
+      hermite_parts<L, q>(A, B, t, even, odd);
       const T fp = keep_p * (0.5 * (f[q] + f[o])), fm = keep_m * (0.5 * (f[q] - f[o]));
       f[q] = (fp + fm) + (even + odd);
       f[o] = (fp - fm) + (even - odd);
@@ -241,14 +258,12 @@ struct Regularized {
   template <class L, class T>
   inline __attribute__((always_inline)) void apply(std::array<T, L::Q>& f, const Moments<T>& m) const {
     constexpr int D = L::D;
-    // Symmetric tensors packed, a <= b: (0,0) (0,1) (0,2) (1,1) (1,2) (2,2).
-    constexpr auto slot = [](int a, int b) { return a * 3 - a * (a - 1) / 2 + (b - a); };
     std::array<T, 6> P{};
     unroll<L::Q>([&](auto q) {
       unroll<D>([&](auto a) {
         unroll<D - a>([&](auto bb) {
           constexpr int b = a + bb;
-          add_scaled<L::c[q][a] * L::c[q][b]>(P[slot(a, b)], f[q]);
+          add_scaled<L::c[q][a] * L::c[q][b]>(P[sym_slot(a, b)], f[q]);
         });
       });
     });
@@ -262,32 +277,21 @@ struct Regularized {
         constexpr int b = a + bb;
         const T ruu = m.rho * m.u[a] * m.u[b];
         const T uf = m.u[a] * m.F[b] + m.F[a] * m.u[b];
-        T pi = P[slot(a, b)] - ruu + 0.5 * uf;
+        T pi = P[sym_slot(a, b)] - ruu + 0.5 * uf;
         if constexpr (a == b) pi -= L::cs2 * m.rho;
-        A[slot(a, b)] = ruu + keep * pi + 0.5 * uf;
-        if constexpr (a == b) trace += A[slot(a, b)];
+        A[sym_slot(a, b)] = ruu + keep * pi + 0.5 * uf;
+        if constexpr (a == b) trace += A[sym_slot(a, b)];
       });
     });
-    // The off-diagonal entries enter c.A.c twice.
-    unroll<D>([&](auto a) {
-      unroll<D - a - 1>([&](auto bb) { A[slot(a, a + 1 + bb)] *= 2.0; });
-    });
+    double_off_diagonal<D>(A);
     const T t = m.rho - 4.5 * L::cs2 * trace;  // rho + 4.5 Q_0 : A, and the isotropic part of every Q_q : A
     unroll<L::Q>([&](auto q) {
       constexpr int o = L::opp[q];
       if constexpr (q == 0) {
         f[0] = L::w[0] * t;
       } else if constexpr (q < o) {
-        T cac{};
-        unroll<D>([&](auto a) {
-          unroll<D - a>([&](auto bb) {
-            constexpr int b = a + bb;
-            add_scaled<L::c[q][a] * L::c[q][b]>(cac, A[slot(a, b)]);
-          });
-        });
-        T cb;
-        dot_c<L, q>(B, cb);
-        const T even = L::w[q] * (t + 4.5 * cac), odd = (3.0 * L::w[q]) * cb;
+        T even, odd;
+        hermite_parts<L, q>(A, B, t, even, odd);
         f[q] = even + odd;
         f[o] = even - odd;
       }

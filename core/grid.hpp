@@ -9,6 +9,7 @@
 #include <algorithm>
 #include <array>
 #include <cstddef>
+#include <new>
 #include <vector>
 
 namespace vpump {
@@ -61,17 +62,45 @@ struct Grid {
   }
 };
 
+/// Alignment in bytes of every field and population allocation: one cache
+/// line, and one AVX-512 vector. With rows whose length is a multiple of the
+/// kernels' vector width, every row starts on it, so the kernels' vector
+/// loads and stores never straddle two cache lines.
+inline constexpr std::size_t kFieldAlignment = 64;
+
+/// std::allocator with kFieldAlignment (C++17 aligned new).
+template <class T>
+struct AlignedAllocator {
+  using value_type = T;
+  AlignedAllocator() = default;
+  template <class U>
+  explicit AlignedAllocator(const AlignedAllocator<U>&) noexcept {}
+  T* allocate(std::size_t n) {
+    return static_cast<T*>(::operator new(n * sizeof(T), std::align_val_t{kFieldAlignment}));
+  }
+  void deallocate(T* p, std::size_t) noexcept { ::operator delete(p, std::align_val_t{kFieldAlignment}); }
+  template <class U>
+  bool operator==(const AlignedAllocator<U>&) const noexcept {
+    return true;
+  }
+};
+
 /// Memory space of a field. Only the host exists now; a device space would
 /// provide the same allocate/copy interface.
 struct HostSpace {
   template <class T>
-  using buffer = std::vector<T>;
+  using buffer = std::vector<T, AlignedAllocator<T>>;
 };
 
 /// Distance in elements between consecutive arrays (components, populations)
-/// that live in one allocation: the storage size plus a pad, so that arrays
-/// of power-of-two size do not all map to the same cache sets.
-inline std::size_t padded_stride(std::size_t storage, std::size_t pad = 40) { return storage + pad; }
+/// that live in one allocation: the storage size rounded up to whole 64-byte
+/// lines of doubles (so every array starts aligned as its allocation), plus a
+/// pad of five lines, so that arrays of power-of-two size do not all map to
+/// the same cache sets.
+inline std::size_t padded_stride(std::size_t storage, std::size_t pad = 40) {
+  constexpr std::size_t line = kFieldAlignment / sizeof(double);
+  return (storage + line - 1) / line * line + pad;
+}
 
 /// A field with C components per node, stored component by component in one
 /// allocation, each component at its own cache-set offset.

@@ -149,19 +149,36 @@ struct Extent {
   explicit Extent(const Grid<D>& g) : nx(g.cells[0]), ny(g.cells[1]), nz(D == 3 ? g.cells[D - 1] : 1) {}
 };
 
-/// Walks a row of nx nodes as the fast sweeps do: node 0 alone (its
-/// neighbours wrap in x), blocks of Wide and then of 4 interior nodes as
-/// vectors (contiguous loads and stores, no wrap), the rest alone. body is
-/// called as body.operator()<T>(i) with T = double or a vector of doubles,
-/// for the block of nodes that starts at i.
-template <int Wide, class Body>
+/// Walks a row of nx nodes as the fast sweeps do, calling
+/// body.operator()<T, wrap>(i) for the block of nodes that starts at i, with T
+/// = double or a vector of doubles. Rows of whole Wide-node vectors (the
+/// models' and the benchmarks' grids) go in Wide-node blocks only; they start
+/// on a 64-byte line (core/grid.hpp), so with Wide = 8 every load and store
+/// is one line. When the sweep reads or writes x +- 1 (`shifted`), the row's
+/// first and last block are wrap blocks: their lanes at the row's ends take
+/// their x neighbours across the periodic edge (load_shifted, store_shifted).
+/// Other rows: node 0 alone (its neighbours wrap in x), blocks of Wide and
+/// then of 4 interior nodes as vectors, the rest alone; one node alone
+/// always wraps. Every node gets the same arithmetic whichever block holds it.
+template <int Wide, bool shifted, class Body>
 inline __attribute__((always_inline)) void walk_row(int nx, Body&& body) {
-  body.template operator()<double>(0);
+  using Vec = node::VecW<Wide>;
+  if (nx % Wide == 0 && nx >= 2 * Wide) {
+    if constexpr (shifted) {
+      body.template operator()<Vec, true>(0);
+      for (int i = Wide; i < nx - Wide; i += Wide) body.template operator()<Vec, false>(i);
+      body.template operator()<Vec, true>(nx - Wide);
+    } else {
+      for (int i = 0; i < nx; i += Wide) body.template operator()<Vec, false>(i);
+    }
+    return;
+  }
+  body.template operator()<double, true>(0);
   int i = 1;
   if constexpr (Wide > 4)
-    for (; i + Wide <= nx - 1; i += Wide) body.template operator()<node::VecW<Wide>>(i);
-  for (; i + 4 <= nx - 1; i += 4) body.template operator()<node::VecW<4>>(i);
-  for (; i < nx; ++i) body.template operator()<double>(i);
+    for (; i + Wide <= nx - 1; i += Wide) body.template operator()<Vec, false>(i);
+  for (; i + 4 <= nx - 1; i += 4) body.template operator()<node::VecW<4>, false>(i);
+  for (; i < nx; ++i) body.template operator()<double, true>(i);
 }
 }  // namespace
 
@@ -269,21 +286,50 @@ void Fluid<L>::collide_stream_reference() {
 }
 
 /// x index of the block at i shifted by dx: wrapped for one node (the row's
-/// ends), plain for a vector block (always interior).
+/// ends), plain for a vector block (interior, or see load_shifted).
 template <class T, int D>
 inline __attribute__((always_inline)) int x_at(const Grid<D>& grid, int i, int dx) {
   if constexpr (std::is_same_v<T, double>) return grid.wrap(i + dx, 0);
   else return i + dx;
 }
 
+/// Population q of the block at i, read dx nodes along x in `row` (its x =
+/// 0): one vector load, or for a wrap block (walk_row) with dx != 0 lane by
+/// lane, x wrapped.
+template <class L, int q, class T, bool wrap, class S>
+inline __attribute__((always_inline)) T load_shifted(const Grid<L::D>& grid, const S* row, int i, int dx) {
+  if constexpr (node::kLanes<T> > 1 && wrap) {
+    if (dx != 0) {
+      S lanes[node::kLanes<T>];
+      for (int l = 0; l < node::kLanes<T>; ++l) lanes[l] = row[grid.wrap(i + l + dx, 0)];
+      return load_population<L, q, T>(lanes);
+    }
+  }
+  return load_population<L, q, T>(row + x_at<T>(grid, i, dx));
+}
+
+/// The store of load_shifted.
+template <class L, int q, class T, bool wrap, class S>
+inline __attribute__((always_inline)) void store_shifted(const Grid<L::D>& grid, S* row, int i, int dx, const T& v) {
+  if constexpr (node::kLanes<T> > 1 && wrap) {
+    if (dx != 0) {
+      S lanes[node::kLanes<T>];
+      store_population<L, q>(lanes, v);
+      for (int l = 0; l < node::kLanes<T>; ++l) row[grid.wrap(i + l + dx, 0)] = lanes[l];
+      return;
+    }
+  }
+  store_population<L, q>(row + x_at<T>(grid, i, dx), v);
+}
+
 /// The start of both sweeps for the block of nodes at i (T = double or a
 /// vector): its post-streaming populations, read from in[q] shifted by dx(q)
 /// in x, its force, and their moments.
-template <class L, class T, class In, class Dx>
+template <class L, class T, bool wrap, class In, class Dx>
 inline __attribute__((always_inline)) void load_block(const Grid<L::D>& grid, const In& in, Dx dx,
                                                       const std::array<double*, 3>& force, std::size_t base, int i,
                                                       std::array<T, L::Q>& fq, node::Moments<T>& m) {
-  node::unroll<L::Q>([&](auto q) { fq[q] = load_population<L, q, T>(in[q] + x_at<T>(grid, i, dx(q))); });
+  node::unroll<L::Q>([&](auto q) { fq[q] = load_shifted<L, q, T, wrap>(grid, in[q], i, dx(q)); });
   std::array<T, 3> F{};
   for (int d = 0; d < L::D; ++d) __builtin_memcpy(&F[d], force[d] + base + i, sizeof(T));
   node::moments<L>(fq, F, m);
@@ -326,12 +372,12 @@ inline __attribute__((always_inline)) void Fluid<L>::aa_row(const C& collision, 
   // x offset of the read and of the write of population q.
   constexpr auto dx_in = [](int q) { return odd ? -L::c[q][0] : 0; };
   constexpr auto dx_out = [](int q) { return odd ? L::c[q][0] : 0; };
-  walk_row<node::kWideLanes<L>>(e.nx, [&]<class T>(int i) __attribute__((always_inline)) {
+  walk_row<node::kWideLanes<L>, odd>(e.nx, [&]<class T, bool wrap>(int i) __attribute__((always_inline)) {
     std::array<T, Q> fq;
     node::Moments<T> m;
-    load_block<L>(grid_, in, dx_in, force, base, i, fq, m);
+    load_block<L, T, wrap>(grid_, in, dx_in, force, base, i, fq, m);
     collision.template apply<L>(fq, m);
-    node::unroll<Q>([&](auto q) { store_population<L, q>(out[q] + x_at<T>(grid_, i, dx_out(q)), fq[q]); });
+    node::unroll<Q>([&](auto q) { store_shifted<L, q, T, wrap>(grid_, out[q], i, dx_out(q), fq[q]); });
   });
 }
 
@@ -564,7 +610,7 @@ inline __attribute__((always_inline)) void Fluid<L>::macroscopic_row(int row, co
     if (!any) return;
     if (D == 3) needed = nullptr;
   }
-  walk_row<node::kWideLanes<L>>(e.nx, [&]<class T>(int i) __attribute__((always_inline)) {
+  walk_row<node::kWideLanes<L>, swapped>(e.nx, [&]<class T, bool wrap>(int i) __attribute__((always_inline)) {
     constexpr int lanes = node::kLanes<T>;
     const std::uint8_t* need = needed ? needed + base + i : nullptr;
     std::array<T, Q> fq;
@@ -572,7 +618,7 @@ inline __attribute__((always_inline)) void Fluid<L>::macroscopic_row(int row, co
     if constexpr (rest) {
       // The nodes a step left out: their force was zero in that step.
       if (all_set<lanes>(need)) return;
-      node::unroll<Q>([&](auto q) { fq[q] = load_population<L, q, T>(in[q] + x_at<T>(grid_, i, dx(q))); });
+      node::unroll<Q>([&](auto q) { fq[q] = load_shifted<L, q, T, wrap>(grid_, in[q], i, dx(q)); });
       node::moments<L>(fq, std::array<T, 3>{}, m);
       if (any_set<lanes>(need)) {  // a block of both kinds: the left-out lanes only
         for (int l = 0; l < lanes; ++l)
@@ -584,7 +630,7 @@ inline __attribute__((always_inline)) void Fluid<L>::macroscopic_row(int row, co
       }
     } else {
       if (need && !any_set<lanes>(need)) return;
-      load_block<L>(grid_, in, dx, force, base, i, fq, m);
+      load_block<L, T, wrap>(grid_, in, dx, force, base, i, fq, m);
     }
     __builtin_memcpy(rho_out + base + i, &m.rho, sizeof(T));
     for (int d = 0; d < D; ++d) __builtin_memcpy(u[d] + base + i, &m.u[d], sizeof(T));

@@ -182,9 +182,9 @@ class Fluid {
   // (double storage) or f32_ (single, f_q - w_q). With single storage f_ is
   // allocated only for state() and the plain kernel.
   std::size_t stride_ = 0;
-  std::vector<double> f_;
-  std::vector<float> f32_;
-  std::vector<double> f_next_;  // the plain kernel's destination, allocated on its first use
+  HostSpace::buffer<double> f_;  // 64-byte aligned (core/grid.hpp)
+  HostSpace::buffer<float> f32_;
+  HostSpace::buffer<double> f_next_;  // the plain kernel's destination, allocated on its first use
   bool swapped_ = false;        // the AA layout of f_ (see the top of this file)
   VectorField<D> force_;
   // The moments are a cache of the populations: complete_macroscopic(), a

@@ -10,6 +10,7 @@
 // in-place AA pattern, whose layout alternates between steps: the comparison
 // is made after an even and after an odd number of steps, on the populations
 // too (state() puts them back in the natural layout).
+#include <cstdint>
 #include <gtest/gtest.h>
 
 #include <algorithm>
@@ -98,28 +99,40 @@ void expect_same_as_reference(const Grid<L::D>& g, CollisionKind kind, int steps
 
 class FastKernel : public ::testing::TestWithParam<CollisionKind> {};
 
+// Two kinds of rows (lbm/fluid.cpp, walk_row): a length that is not a whole
+// number of the sweep's vectors (node 0 alone, blocks of 8 and 4, single
+// nodes: 19, 11) and whole vectors, with wrap blocks at both ends (24 = 3 x 8
+// for D2Q9; 12 = 3 x 4 and 8 = 2 x 4, wrap blocks only, for D3Q19).
 TEST_P(FastKernel, MatchesTheReferenceKernelD2Q9) {
-  Grid<2> g;
-  g.cells = {19, 13};
-  expect_same_as_reference<D2Q9>(g, GetParam(), 40);
-  expect_same_as_reference<D2Q9>(g, GetParam(), 41);
+  for (int nx : {19, 24}) {
+    Grid<2> g;
+    g.cells = {nx, 13};
+    expect_same_as_reference<D2Q9>(g, GetParam(), 40);
+    expect_same_as_reference<D2Q9>(g, GetParam(), 41);
+  }
 }
 
 TEST_P(FastKernel, MatchesTheReferenceKernelD3Q19) {
-  Grid<3> g;
-  g.cells = {11, 7, 6};
-  expect_same_as_reference<D3Q19>(g, GetParam(), 40);
-  expect_same_as_reference<D3Q19>(g, GetParam(), 41);
+  for (int nx : {11, 12, 8}) {
+    Grid<3> g;
+    g.cells = {nx, 7, 6};
+    expect_same_as_reference<D3Q19>(g, GetParam(), 40);
+    expect_same_as_reference<D3Q19>(g, GetParam(), 41);
+  }
 }
 
 TEST_P(FastKernel, MatchesTheReferenceKernelInSinglePrecision) {
-  Grid<2> g2;
-  g2.cells = {19, 13};
-  expect_same_as_reference<D2Q9>(g2, GetParam(), 40, Precision::single);
-  expect_same_as_reference<D2Q9>(g2, GetParam(), 41, Precision::single);
-  Grid<3> g3;
-  g3.cells = {11, 7, 6};
-  expect_same_as_reference<D3Q19>(g3, GetParam(), 41, Precision::single);
+  for (int nx : {19, 16}) {
+    Grid<2> g2;
+    g2.cells = {nx, 13};
+    expect_same_as_reference<D2Q9>(g2, GetParam(), 40, Precision::single);
+    expect_same_as_reference<D2Q9>(g2, GetParam(), 41, Precision::single);
+  }
+  for (int nx : {11, 12}) {
+    Grid<3> g3;
+    g3.cells = {nx, 7, 6};
+    expect_same_as_reference<D3Q19>(g3, GetParam(), 41, Precision::single);
+  }
 }
 
 // The layout change alone. Two steps in a row (even, then odd: the odd step
@@ -129,9 +142,9 @@ TEST_P(FastKernel, MatchesTheReferenceKernelInSinglePrecision) {
 // exactly. (With FMA contraction they did not: the compiler fused the odd and
 // the even sweep's node code differently, 33 of 4180 values differed by up to
 // 5.6e-17, and a run's bits depended on its checkpoints.)
-TEST(FastKernel, NormalizingTheLayoutIsExactAndInvisible) {
+void normalizing_is_exact_and_invisible(int nx) {
   Grid<3> g;
-  g.cells = {9, 5, 4};
+  g.cells = {nx, 5, 4};
   const CollisionParams params{CollisionKind::regularized, 0.6, 3.0 / 16};
   Fluid<D3Q19> a(g, params), b(g, params);
   prepare(a, g);
@@ -159,6 +172,30 @@ TEST(FastKernel, NormalizingTheLayoutIsExactAndInvisible) {
   const StateArrays sa = a.state(), sb = b.state();
   EXPECT_FALSE(b.swapped_layout());
   EXPECT_EQ(same(sa[0].data, sb[0].data, sa[0].size), 0u);
+}
+
+TEST(FastKernel, NormalizingTheLayoutIsExactAndInvisible) {
+  for (int nx : {9, 8}) {  // rows with single nodes; whole 4-node vectors with wrap blocks
+    normalizing_is_exact_and_invisible(nx);
+  }
+}
+
+// Every field component and population array starts on a 64-byte line
+// (core/grid.hpp), also for storage sizes that are not whole lines (19 x 13),
+// so the sweeps' vector blocks of whole-vector rows are aligned.
+TEST(FastKernel, FieldsAndPopulationsStartOnACacheLine) {
+  auto on_line = [](const void* p) { return reinterpret_cast<std::uintptr_t>(p) % kFieldAlignment == 0; };
+  Grid<2> g;
+  g.cells = {19, 13};
+  const VectorField<2> v(g);
+  EXPECT_TRUE(on_line(v.component(0)) && on_line(v.component(1)));
+  Fluid<D2Q9> fluid(g, CollisionParams{});
+  fluid.initialize_at_rest();
+  const StateArrays s = fluid.state();
+  const std::size_t stride = padded_stride(g.storage_size());
+  EXPECT_EQ(stride % (kFieldAlignment / sizeof(double)), 0u);
+  for (int q = 0; q < D2Q9::Q; ++q) EXPECT_TRUE(on_line(s[0].data + q * stride)) << q;
+  EXPECT_TRUE(on_line(fluid.force().component(1)));
 }
 
 // The force field cleared in the macroscopic sweep (what the IB coupling asks

@@ -89,18 +89,24 @@ void expect_needed_moments_exact(const Grid<L::D>& g, Precision precision) {
 
 }  // namespace
 
+// Rows of both kinds (lbm/fluid.cpp, walk_row): node 0, blocks of 8 and of
+// 4, single nodes (33); whole blocks of 8 with wrap blocks at both ends (32).
 TEST(NeededMoments, AreTheFullStepsBitsD2Q9) {
-  Grid<2> g;
-  g.cells = {33, 9};  // a row: node 0, blocks of 8 and of 4, single nodes
-  expect_needed_moments_exact<D2Q9>(g, Precision::double_);
-  expect_needed_moments_exact<D2Q9>(g, Precision::single);
+  for (int nx : {33, 32}) {
+    Grid<2> g;
+    g.cells = {nx, 9};
+    expect_needed_moments_exact<D2Q9>(g, Precision::double_);
+    expect_needed_moments_exact<D2Q9>(g, Precision::single);
+  }
 }
 
 TEST(NeededMoments, AreTheFullStepsBitsD3Q19) {
-  Grid<3> g;
-  g.cells = {11, 7, 6};
-  expect_needed_moments_exact<D3Q19>(g, Precision::double_);
-  expect_needed_moments_exact<D3Q19>(g, Precision::single);
+  for (int nx : {11, 12}) {
+    Grid<3> g;
+    g.cells = {nx, 7, 6};
+    expect_needed_moments_exact<D3Q19>(g, Precision::double_);
+    expect_needed_moments_exact<D3Q19>(g, Precision::single);
+  }
 }
 
 // A full step after partial ones, and total_mass / max_speed, which read

@@ -88,12 +88,16 @@ inline __attribute__((always_inline)) void store_as(S* p, const T& v) {
     __builtin_memcpy(p, &narrow, sizeof(narrow));
   }
 }
-/// The widest block of a lattice's sweep. Measured on the project's AVX-512
-/// machine (docs/performance.md): 8 lanes help D2Q9 on one and two threads;
-/// for D3Q19 they spill (19 populations and their equilibria in 32 vector
-/// registers) and lose on two threads, so D3Q19 stays at 4.
+/// The widest block of a lattice's sweep: 8 doubles, one 64-byte line per
+/// population and block in the aligned rows (walk_row in lbm/fluid.cpp).
+/// Measured on the project's AVX-512 machine (docs/performance.md): 8 lanes
+/// help D2Q9 on one and two threads. For D3Q19 they spill (19 populations and
+/// their equilibria in 32 vector registers) and lost on two threads while the
+/// blocks started one double past a line, so half their loads took two
+/// lines; since the rows are aligned, 8 lanes are 10-25% faster than 4 for
+/// D3Q19 too.
 template <class L>
-inline constexpr int kWideLanes = L::Q <= 9 ? 8 : 4;
+inline constexpr int kWideLanes = 8;
 
 /// Compile-time loop over q = 0..N-1: body(std::integral_constant<int, q>).
 template <int N, class Body>

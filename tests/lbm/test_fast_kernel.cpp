@@ -100,9 +100,9 @@ void expect_same_as_reference(const Grid<L::D>& g, CollisionKind kind, int steps
 class FastKernel : public ::testing::TestWithParam<CollisionKind> {};
 
 // Two kinds of rows (lbm/fluid.cpp, walk_row): a length that is not a whole
-// number of the sweep's vectors (node 0 alone, blocks of 8 and 4, single
-// nodes: 19, 11) and whole vectors, with wrap blocks at both ends (24 = 3 x 8
-// for D2Q9; 12 = 3 x 4 and 8 = 2 x 4, wrap blocks only, for D3Q19).
+// number of the sweep's 8-node vectors (node 0 alone, blocks of 8 and 4,
+// single nodes: 19, 11, 12) and whole vectors, with wrap blocks at both ends
+// (24 = 3 x 8; 16 = 2 x 8, wrap blocks only).
 TEST_P(FastKernel, MatchesTheReferenceKernelD2Q9) {
   for (int nx : {19, 24}) {
     Grid<2> g;
@@ -113,7 +113,7 @@ TEST_P(FastKernel, MatchesTheReferenceKernelD2Q9) {
 }
 
 TEST_P(FastKernel, MatchesTheReferenceKernelD3Q19) {
-  for (int nx : {11, 12, 8}) {
+  for (int nx : {11, 12, 24, 16}) {
     Grid<3> g;
     g.cells = {nx, 7, 6};
     expect_same_as_reference<D3Q19>(g, GetParam(), 40);
@@ -128,7 +128,7 @@ TEST_P(FastKernel, MatchesTheReferenceKernelInSinglePrecision) {
     expect_same_as_reference<D2Q9>(g2, GetParam(), 40, Precision::single);
     expect_same_as_reference<D2Q9>(g2, GetParam(), 41, Precision::single);
   }
-  for (int nx : {11, 12}) {
+  for (int nx : {11, 16}) {
     Grid<3> g3;
     g3.cells = {nx, 7, 6};
     expect_same_as_reference<D3Q19>(g3, GetParam(), 41, Precision::single);
@@ -175,7 +175,7 @@ void normalizing_is_exact_and_invisible(int nx) {
 }
 
 TEST(FastKernel, NormalizingTheLayoutIsExactAndInvisible) {
-  for (int nx : {9, 8}) {  // rows with single nodes; whole 4-node vectors with wrap blocks
+  for (int nx : {9, 16}) {  // rows with single nodes; whole 8-node vectors with wrap blocks
     normalizing_is_exact_and_invisible(nx);
   }
 }

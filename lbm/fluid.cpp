@@ -294,28 +294,39 @@ inline __attribute__((always_inline)) int x_at(const Grid<D>& grid, int i, int d
 }
 
 /// Population q of the block at i, read dx nodes along x in `row` (its x =
-/// 0): one vector load, or for a wrap block (walk_row) with dx != 0 lane by
-/// lane, x wrapped.
+/// 0): one vector load, or where a wrap block (walk_row) reaches across the
+/// periodic edge (x - 1 at the row's start, x + 1 at its end) two whole-vector
+/// loads rotated into one (node::rotate_in_last, rotate_in_first).
 template <class L, int q, class T, bool wrap, class S>
 inline __attribute__((always_inline)) T load_shifted(const Grid<L::D>& grid, const S* row, int i, int dx) {
   if constexpr (node::kLanes<T> > 1 && wrap) {
-    if (dx != 0) {
-      S lanes[node::kLanes<T>];
-      for (int l = 0; l < node::kLanes<T>; ++l) lanes[l] = row[grid.wrap(i + l + dx, 0)];
-      return load_population<L, q, T>(lanes);
-    }
+    constexpr int W = node::kLanes<T>;
+    const int nx = grid.cells[0];
+    if (dx < 0 && i == 0)
+      return node::rotate_in_last(load_population<L, q, T>(row), load_population<L, q, T>(row + nx - W));
+    if (dx > 0 && i == nx - W)
+      return node::rotate_in_first(load_population<L, q, T>(row + nx - W), load_population<L, q, T>(row));
   }
   return load_population<L, q, T>(row + x_at<T>(grid, i, dx));
 }
 
-/// The store of load_shifted.
+/// The store of load_shifted: where a wrap block reaches across the edge, the
+/// one lane that wraps goes alone and the other W - 1 together.
 template <class L, int q, class T, bool wrap, class S>
 inline __attribute__((always_inline)) void store_shifted(const Grid<L::D>& grid, S* row, int i, int dx, const T& v) {
   if constexpr (node::kLanes<T> > 1 && wrap) {
-    if (dx != 0) {
-      S lanes[node::kLanes<T>];
+    constexpr int W = node::kLanes<T>;
+    const int nx = grid.cells[0];
+    if ((dx < 0 && i == 0) || (dx > 0 && i == nx - W)) {
+      S lanes[W];
       store_population<L, q>(lanes, v);
-      for (int l = 0; l < node::kLanes<T>; ++l) row[grid.wrap(i + l + dx, 0)] = lanes[l];
+      if (dx < 0) {
+        row[nx - 1] = lanes[0];
+        __builtin_memcpy(row, lanes + 1, (W - 1) * sizeof(S));
+      } else {
+        __builtin_memcpy(row + nx - W + 1, lanes, (W - 1) * sizeof(S));
+        row[0] = lanes[W - 1];
+      }
       return;
     }
   }

@@ -88,6 +88,25 @@ inline __attribute__((always_inline)) void store_as(S* p, const T& v) {
     __builtin_memcpy(p, &narrow, sizeof(narrow));
   }
 }
+/// The lanes of a wrap block (lbm/fluid.cpp, walk_row) from two whole-vector
+/// loads of a periodic row: the row's last value then the first block's
+/// first W - 1 ([last[W-1], first[0], ..., first[W-2]], x - 1 at the row's
+/// start), and the last block's last W - 1 then the row's first value
+/// ([last[1], ..., last[W-1], first[0]], x + 1 at its end).
+/// (The masks spelled out per width, as VecOf's types are.)
+using Mask4 = long long __attribute__((vector_size(4 * sizeof(long long))));
+using Mask8 = long long __attribute__((vector_size(8 * sizeof(long long))));
+template <class T>
+inline __attribute__((always_inline)) T rotate_in_last(const T& first, const T& last) {
+  if constexpr (kLanes<T> == 4) return __builtin_shuffle(first, last, Mask4{7, 0, 1, 2});
+  else return __builtin_shuffle(first, last, Mask8{15, 0, 1, 2, 3, 4, 5, 6});
+}
+template <class T>
+inline __attribute__((always_inline)) T rotate_in_first(const T& last, const T& first) {
+  if constexpr (kLanes<T> == 4) return __builtin_shuffle(last, first, Mask4{1, 2, 3, 4});
+  else return __builtin_shuffle(last, first, Mask8{1, 2, 3, 4, 5, 6, 7, 8});
+}
+
 /// The widest block of a lattice's sweep: 8 doubles, one 64-byte line per
 /// population and block in the aligned rows (walk_row in lbm/fluid.cpp).
 /// Measured on the project's AVX-512 machine (docs/performance.md): 8 lanes

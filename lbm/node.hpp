@@ -21,44 +21,17 @@
 #include <array>
 #include <utility>
 
+#include "core/simd.hpp"
 #include "lbm/lattice.hpp"
 
 namespace vpump::lbm::node {
 
-/// W doubles processed per vector operation (W nodes at once). Spelled out
-/// per width: GCC drops a vector_size attribute that depends on an alias
-/// template's parameter, and the "vector" would silently be one double.
-template <int W>
-struct VecOf;
-template <>
-struct VecOf<4> {
-  using type = double __attribute__((vector_size(4 * sizeof(double))));
-};
-template <>
-struct VecOf<8> {
-  using type = double __attribute__((vector_size(8 * sizeof(double))));
-};
-template <int W>
-using VecW = typename VecOf<W>::type;
-static_assert(sizeof(VecW<4>) == 4 * sizeof(double) && sizeof(VecW<8>) == 8 * sizeof(double));
-/// The same W lanes in float: single-precision storage of populations.
-template <int W>
-struct FloatVecOf;
-template <>
-struct FloatVecOf<4> {
-  using type = float __attribute__((vector_size(4 * sizeof(float))));
-};
-template <>
-struct FloatVecOf<8> {
-  using type = float __attribute__((vector_size(8 * sizeof(float))));
-};
-template <int W>
-using FloatVecW = typename FloatVecOf<W>::type;
-static_assert(sizeof(FloatVecW<4>) == 4 * sizeof(float) && sizeof(FloatVecW<8>) == 8 * sizeof(float));
-
-/// Lanes of T: 1 for double, W for VecW<W>.
-template <class T>
-inline constexpr int kLanes = static_cast<int>(sizeof(T) / sizeof(double));
+// The vector types and lane rotations are core/simd.hpp's.
+using simd::FloatVecW;
+using simd::kLanes;
+using simd::rotate_in_first;
+using simd::rotate_in_last;
+using simd::VecW;
 
 /// Loads a block of kLanes<T> stored values of type S (double or float) as T.
 template <class T, class S>
@@ -88,25 +61,6 @@ inline __attribute__((always_inline)) void store_as(S* p, const T& v) {
     __builtin_memcpy(p, &narrow, sizeof(narrow));
   }
 }
-/// The lanes of a wrap block (lbm/fluid.cpp, walk_row) from two whole-vector
-/// loads of a periodic row: the row's last value then the first block's
-/// first W - 1 ([last[W-1], first[0], ..., first[W-2]], x - 1 at the row's
-/// start), and the last block's last W - 1 then the row's first value
-/// ([last[1], ..., last[W-1], first[0]], x + 1 at its end).
-/// (The masks spelled out per width, as VecOf's types are.)
-using Mask4 = long long __attribute__((vector_size(4 * sizeof(long long))));
-using Mask8 = long long __attribute__((vector_size(8 * sizeof(long long))));
-template <class T>
-inline __attribute__((always_inline)) T rotate_in_last(const T& first, const T& last) {
-  if constexpr (kLanes<T> == 4) return __builtin_shuffle(first, last, Mask4{7, 0, 1, 2});
-  else return __builtin_shuffle(first, last, Mask8{15, 0, 1, 2, 3, 4, 5, 6});
-}
-template <class T>
-inline __attribute__((always_inline)) T rotate_in_first(const T& last, const T& first) {
-  if constexpr (kLanes<T> == 4) return __builtin_shuffle(last, first, Mask4{1, 2, 3, 4});
-  else return __builtin_shuffle(last, first, Mask8{1, 2, 3, 4, 5, 6, 7, 8});
-}
-
 /// The widest block of a lattice's sweep: 8 doubles, one 64-byte line per
 /// population and block in the aligned rows (walk_row in lbm/fluid.cpp).
 /// Measured on the project's AVX-512 machine (docs/performance.md): 8 lanes

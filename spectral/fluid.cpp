@@ -10,6 +10,8 @@
 #include <numbers>
 #include <stdexcept>
 
+#include "core/simd.hpp"
+
 namespace vpump::spectral {
 
 namespace {
@@ -66,6 +68,14 @@ inline std::size_t at(const RowShift& s, int i, int nx) {
   return s.row + static_cast<std::size_t>(Lattice<3>::wrap(i + s.sx, nx));
 }
 
+/// Rows whose length is a whole number of these blocks (both models' grids)
+/// go block by block, the neighbours across the periodic x edge rotated in
+/// (simd::periodic_block); other rows node 0 and nx - 1 alone, the interior a
+/// loop the compiler vectorises. The same arithmetic per node either way.
+constexpr int kBlock = 8;
+using Block = simd::VecW<kBlock>;
+using simd::periodic_block;
+
 /// Rows [r0, r1) of u_b (src) averaged to the a-faces: the mean of the four u_b around a face.
 template <int D>
 void average_rows(const Lattice<D>& L, const double* src, int a, int b, double* avg, int r0, int r1) {
@@ -77,6 +87,16 @@ void average_rows(const Lattice<D>& L, const double* src, int a, int b, double* 
     const RowShift s0 = row_shift(L, j, k, {0, 0, 0}), s1 = row_shift(L, j, k, unit(a, -1)),
                    s2 = row_shift(L, j, k, unit(b, +1)), s3 = row_shift(L, j, k, both);
     double* out_row = avg + s0.row;
+    if (nx % kBlock == 0) {  // whole blocks, the row's ends rotated in (core/simd.hpp)
+      for (int i = 0; i < nx; i += kBlock) {
+        const Block v = 0.25 * (periodic_block<Block>(src + s0.row, i, s0.sx, nx) +
+                                periodic_block<Block>(src + s1.row, i, s1.sx, nx) +
+                                periodic_block<Block>(src + s2.row, i, s2.sx, nx) +
+                                periodic_block<Block>(src + s3.row, i, s3.sx, nx));
+        simd::store(out_row + i, v);
+      }
+      continue;
+    }
     auto edge = [&](int i) {
       out_row[i] = 0.25 * (src[at(s0, i, nx)] + src[at(s1, i, nx)] + src[at(s2, i, nx)] + src[at(s3, i, nx)]);
     };
@@ -102,6 +122,21 @@ void advect_rows(const Lattice<D>& L, double inv2h, const double* ua, const std:
     for (int b = 0; b < D; ++b) {
       sp[b] = row_shift(L, j, k, unit(b, +1));
       sm[b] = row_shift(L, j, k, unit(b, -1));
+    }
+    if (nx % kBlock == 0) {  // whole blocks, as in average_rows
+      for (int i = 0; i < nx; i += kBlock) {
+        Block sum{};
+        for (int b = 0; b < D; ++b) {
+          const Block ub_c = simd::load<Block>(ub[b] + c0.row + i);
+          const Block ua_p = periodic_block<Block>(ua + sp[b].row, i, sp[b].sx, nx);
+          const Block ua_m = periodic_block<Block>(ua + sm[b].row, i, sm[b].sx, nx);
+          const Block ub_p = periodic_block<Block>(ub[b] + sp[b].row, i, sp[b].sx, nx);
+          const Block ub_m = periodic_block<Block>(ub[b] + sm[b].row, i, sm[b].sx, nx);
+          sum += ub_c * (ua_p - ua_m) + (ub_p * ua_p - ub_m * ua_m);
+        }
+        simd::store(na + c0.row + i, 0.5 * inv2h * sum);
+      }
+      continue;
     }
     auto edge = [&](int i) {
       const std::size_t c = c0.row + i;
@@ -352,7 +387,7 @@ void Fluid<D>::advection_reference(const VectorField<D>& u, VectorField<D>& out)
         ub[b] = ua;
         continue;
       }
-      std::vector<double>& avg = averaged_[b];
+      auto& avg = averaged_[b];
       avg.resize(n);
       const double* src = u.component(b);
 #pragma omp parallel for schedule(static) collapse(2)

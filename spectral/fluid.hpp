@@ -120,7 +120,7 @@ class Fluid {
   /// Points ub[b] at u_b averaged to the a-faces (the scratch averaged_[a D + b],
   /// sized here and filled by the caller), and ub[a] at u_a itself.
   std::array<const double*, D> averaged_for(const VectorField<D>& u, int a) const;
-  mutable std::array<std::vector<double>, D * D> averaged_;  // [a D + b]: u_b averaged to the a-faces (scratch)
+  mutable std::array<HostSpace::buffer<double>, D * D> averaged_;  // [a D + b]: u_b averaged to the a-faces (scratch)
   std::unique_ptr<Plans> plans_;
 };
 

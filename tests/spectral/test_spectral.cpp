@@ -251,13 +251,16 @@ double advection_mismatch(const std::array<int, D>& cells, unsigned seed) {
 TEST(SpectralFluid, FastAdvectionMatchesTheReference) {
   // Same terms in the same order; FMA contraction may differ between the two
   // loops, so the bound is a few ulps, not zero. Odd shapes catch the wraps:
-  // rows of 2 (no interior), and a row length that is no multiple of a vector.
-  for (const auto& cells : {std::array<int, 2>{16, 8}, std::array<int, 2>{2, 6}, std::array<int, 2>{22, 4}})
+  // rows of 2 (no interior), and a row length that is no multiple of a vector;
+  // rows of whole 8-node blocks go by blocks (16, 24: the ends rotated in).
+  for (const auto& cells :
+       {std::array<int, 2>{16, 8}, std::array<int, 2>{24, 4}, std::array<int, 2>{2, 6}, std::array<int, 2>{22, 4}})
     EXPECT_LT(advection_mismatch<2>(cells, 7), 1e-14) << cells[0] << "x" << cells[1];
 }
 
 TEST(SpectralFluid3D, FastAdvectionMatchesTheReference) {
-  for (const auto& cells : {std::array<int, 3>{8, 6, 4}, std::array<int, 3>{2, 4, 6}, std::array<int, 3>{14, 4, 2}})
+  for (const auto& cells : {std::array<int, 3>{8, 6, 4}, std::array<int, 3>{24, 4, 6}, std::array<int, 3>{2, 4, 6},
+                            std::array<int, 3>{14, 4, 2}})
     EXPECT_LT(advection_mismatch<3>(cells, 11), 1e-14) << cells[0] << "x" << cells[1] << "x" << cells[2];
 }
 

@@ -383,13 +383,76 @@ inline __attribute__((always_inline)) void Fluid<L>::aa_row(const C& collision, 
   // x offset of the read and of the write of population q.
   constexpr auto dx_in = [](int q) { return odd ? -L::c[q][0] : 0; };
   constexpr auto dx_out = [](int q) { return odd ? L::c[q][0] : 0; };
-  walk_row<node::kWideLanes<L>, odd>(e.nx, [&]<class T, bool wrap>(int i) __attribute__((always_inline)) {
+  constexpr int W = node::kWideLanes<L>;
+  if constexpr (odd) {
+    if (e.nx % W == 0 && e.nx >= 2 * W) {
+      aligned_odd_row(collision, in, out, force, base);
+      return;
+    }
+  }
+  walk_row<W, odd>(e.nx, [&]<class T, bool wrap>(int i) __attribute__((always_inline)) {
     std::array<T, Q> fq;
     node::Moments<T> m;
     load_block<L, T, wrap>(grid_, in, dx_in, force, base, i, fq, m);
     collision.template apply<L>(fq, m);
     node::unroll<Q>([&](auto q) { store_shifted<L, q, T, wrap>(grid_, out[q], i, dx_out(q), fq[q]); });
   });
+}
+
+// The odd sweep of a row of whole blocks, with aligned stores. Node x writes
+// population q to x + c_qx, so a block's populations with c_qx = +-1 land one
+// node off the block, and each such store would straddle two lines. Here
+// each is kept until the neighbouring block is done and the aligned block of
+// destinations is stored from the two (rotated, core/simd.hpp): c_qx = +1
+// fills [i, i + W) from the block before's last lane and this block's first
+// W - 1, c_qx = -1 fills [i - W, i) from the block before's last W - 1 and this
+// block's first lane. The row's ends take what is left: the one lane that
+// wraps across the periodic edge alone, and the other W - 1 of the first (c =
+// +1) or the last block (c = -1) together. Every destination is written once,
+// after its owner node (the only one that reads it, in the AA pattern) has
+// read it, so the values are walk_row's, bit for bit.
+template <class L>
+template <class S, class C>
+inline __attribute__((always_inline)) void Fluid<L>::aligned_odd_row(const C& collision, const std::array<S*, Q>& in,
+                                                                     const std::array<S*, Q>& out,
+                                                                     const std::array<double*, 3>& force,
+                                                                     std::size_t base) {
+  constexpr int W = node::kWideLanes<L>;
+  using T = node::VecW<W>;
+  const int nx = grid_.cells[0];
+  constexpr auto dx_in = [](int q) { return -L::c[q][0]; };
+  std::array<T, Q> prev{};
+  auto store_lanes = [&]<int q>(S* p, const T& v, int from, int count) __attribute__((always_inline)) {
+    S lanes[W];
+    store_population<L, q>(lanes, v);
+    for (int l = 0; l < count; ++l) p[l] = lanes[from + l];
+  };
+  auto block = [&]<bool wrap>(int i) __attribute__((always_inline)) {
+    std::array<T, Q> fq;
+    node::Moments<T> m;
+    load_block<L, T, wrap>(grid_, in, dx_in, force, base, i, fq, m);
+    collision.template apply<L>(fq, m);
+    const bool first = i == 0, last = i == nx - W;
+    node::unroll<Q>([&](auto q) {
+      constexpr int c = L::c[q][0];
+      S* o = out[q];
+      if constexpr (c == 0) {
+        store_population<L, q>(o + i, fq[q]);
+      } else if constexpr (c == 1) {
+        if (first) store_lanes.template operator()<q>(o + 1, fq[q], 0, W - 1);
+        else store_population<L, q>(o + i, node::rotate_in_last(fq[q], prev[q]));
+        if (last) store_lanes.template operator()<q>(o, fq[q], W - 1, 1);
+      } else {
+        if (first) store_lanes.template operator()<q>(o + nx - 1, fq[q], 0, 1);
+        else store_population<L, q>(o + i - W, node::rotate_in_first(prev[q], fq[q]));
+        if (last) store_lanes.template operator()<q>(o + nx - W, fq[q], 1, W - 1);
+      }
+      if constexpr (c != 0) prev[q] = fq[q];
+    });
+  };
+  block.template operator()<true>(0);
+  for (int i = W; i < nx - W; i += W) block.template operator()<false>(i);
+  block.template operator()<true>(nx - W);
 }
 
 template <class L>

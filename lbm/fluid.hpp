@@ -150,6 +150,9 @@ class Fluid {
   void aa_step_with(const C& collision);
   template <bool odd, class S, class C>
   void aa_row(const C& collision, int row);
+  template <class S, class C>
+  void aligned_odd_row(const C& collision, const std::array<S*, Q>& in, const std::array<S*, Q>& out,
+                       const std::array<double*, 3>& force, std::size_t base);
   template <bool odd, bool clear_force, class S, class C>
   void fused_step_with(const C& collision, const std::uint8_t* needed);
   template <class S, class C>

@@ -704,15 +704,24 @@ inline __attribute__((always_inline)) void Fluid<L>::macroscopic_row(int row, co
     if (!any) return;
     if (D == 3) needed = nullptr;
   }
+  // Rows of whole blocks read their shifted populations as aligned loads
+  // rotated into one (load_rotated), as the odd sweep does.
+  const bool whole_blocks = e.nx % node::kWideLanes<L> == 0 && e.nx >= 2 * node::kWideLanes<L>;
   walk_row<node::kWideLanes<L>, swapped>(e.nx, [&]<class T, bool wrap>(int i) __attribute__((always_inline)) {
     constexpr int lanes = node::kLanes<T>;
+    auto load = [&]<int q>() __attribute__((always_inline)) {
+      if constexpr (lanes > 1) {
+        if (whole_blocks) return load_rotated<L, q, T>(grid_, in[q], i, dx(q));
+      }
+      return load_shifted<L, q, T, wrap>(grid_, in[q], i, dx(q));
+    };
     const std::uint8_t* need = needed ? needed + base + i : nullptr;
     std::array<T, Q> fq;
     node::Moments<T> m;
     if constexpr (rest) {
       // The nodes a step left out: their force was zero in that step.
       if (all_set<lanes>(need)) return;
-      node::unroll<Q>([&](auto q) { fq[q] = load_shifted<L, q, T, wrap>(grid_, in[q], i, dx(q)); });
+      node::unroll<Q>([&](auto q) { fq[q] = load.template operator()<q>(); });
       node::moments<L>(fq, std::array<T, 3>{}, m);
       if (any_set<lanes>(need)) {  // a block of both kinds: the left-out lanes only
         for (int l = 0; l < lanes; ++l)
@@ -724,7 +733,10 @@ inline __attribute__((always_inline)) void Fluid<L>::macroscopic_row(int row, co
       }
     } else {
       if (need && !any_set<lanes>(need)) return;
-      load_block<L, T, wrap>(grid_, in, dx, force, base, i, fq, m);
+      node::unroll<Q>([&](auto q) { fq[q] = load.template operator()<q>(); });
+      std::array<T, 3> F{};
+      for (int d = 0; d < D; ++d) __builtin_memcpy(&F[d], force[d] + base + i, sizeof(T));
+      node::moments<L>(fq, F, m);
     }
     __builtin_memcpy(rho_out + base + i, &m.rho, sizeof(T));
     for (int d = 0; d < D; ++d) __builtin_memcpy(u[d] + base + i, &m.u[d], sizeof(T));

@@ -150,35 +150,29 @@ struct Extent {
 };
 
 /// Walks a row of nx nodes as the fast sweeps do, calling
-/// body.operator()<T, wrap>(i) for the block of nodes that starts at i, with T
-/// = double or a vector of doubles. Rows of whole Wide-node vectors (the
+/// body.operator()<T>(i) for the block of nodes that starts at i, with T =
+/// double or a vector of doubles. Rows of whole Wide-node vectors (the
 /// models' and the benchmarks' grids) go in Wide-node blocks only; they start
-/// on a 64-byte line (core/grid.hpp), so with Wide = 8 every load and store
-/// is one line. When the sweep reads or writes x +- 1 (`shifted`), the row's
-/// first and last block are wrap blocks: their lanes at the row's ends take
-/// their x neighbours across the periodic edge (load_shifted, store_shifted).
-/// Other rows: node 0 alone (its neighbours wrap in x), blocks of Wide and
-/// then of 4 interior nodes as vectors, the rest alone; one node alone
-/// always wraps. Every node gets the same arithmetic whichever block holds it.
-template <int Wide, bool shifted, class Body>
+/// on a 64-byte line (core/grid.hpp), so every block is one line per array.
+/// Their first and last blocks reach across the periodic edge where the
+/// sweep reads or writes x +- 1: such callers read them with load_rotated
+/// (the odd sweep's rows of whole blocks go through aligned_odd_row). Other
+/// rows: node 0 alone (its neighbours wrap in x), blocks of Wide and then of
+/// 4 interior nodes as vectors, the rest alone. Every node gets the same
+/// arithmetic whichever block holds it.
+template <int Wide, class Body>
 inline __attribute__((always_inline)) void walk_row(int nx, Body&& body) {
   using Vec = node::VecW<Wide>;
   if (nx % Wide == 0 && nx >= 2 * Wide) {
-    if constexpr (shifted) {
-      body.template operator()<Vec, true>(0);
-      for (int i = Wide; i < nx - Wide; i += Wide) body.template operator()<Vec, false>(i);
-      body.template operator()<Vec, true>(nx - Wide);
-    } else {
-      for (int i = 0; i < nx; i += Wide) body.template operator()<Vec, false>(i);
-    }
+    for (int i = 0; i < nx; i += Wide) body.template operator()<Vec>(i);
     return;
   }
-  body.template operator()<double, true>(0);
+  body.template operator()<double>(0);
   int i = 1;
   if constexpr (Wide > 4)
-    for (; i + Wide <= nx - 1; i += Wide) body.template operator()<Vec, false>(i);
-  for (; i + 4 <= nx - 1; i += 4) body.template operator()<node::VecW<4>, false>(i);
-  for (; i < nx; ++i) body.template operator()<double, true>(i);
+    for (; i + Wide <= nx - 1; i += Wide) body.template operator()<Vec>(i);
+  for (; i + 4 <= nx - 1; i += 4) body.template operator()<node::VecW<4>>(i);
+  for (; i < nx; ++i) body.template operator()<double>(i);
 }
 }  // namespace
 
@@ -286,33 +280,17 @@ void Fluid<L>::collide_stream_reference() {
 }
 
 /// x index of the block at i shifted by dx: wrapped for one node (the row's
-/// ends), plain for a vector block (interior, or see load_shifted).
+/// ends), plain for a vector block (interior; see load_rotated).
 template <class T, int D>
 inline __attribute__((always_inline)) int x_at(const Grid<D>& grid, int i, int dx) {
   if constexpr (std::is_same_v<T, double>) return grid.wrap(i + dx, 0);
   else return i + dx;
 }
 
-/// Population q of the block at i, read dx nodes along x in `row` (its x =
-/// 0): one vector load, or where a wrap block (walk_row) reaches across the
-/// periodic edge (x - 1 at the row's start, x + 1 at its end) two whole-vector
-/// loads rotated into one (node::rotate_in_last, rotate_in_first).
-template <class L, int q, class T, bool wrap, class S>
-inline __attribute__((always_inline)) T load_shifted(const Grid<L::D>& grid, const S* row, int i, int dx) {
-  if constexpr (node::kLanes<T> > 1 && wrap) {
-    constexpr int W = node::kLanes<T>;
-    const int nx = grid.cells[0];
-    if (dx < 0 && i == 0)
-      return node::rotate_in_last(load_population<L, q, T>(row), load_population<L, q, T>(row + nx - W));
-    if (dx > 0 && i == nx - W)
-      return node::rotate_in_first(load_population<L, q, T>(row + nx - W), load_population<L, q, T>(row));
-  }
-  return load_population<L, q, T>(row + x_at<T>(grid, i, dx));
-}
-
-/// load_shifted for a row of whole blocks, every shifted load as two aligned
-/// loads rotated into one (the neighbouring block's across the edge at the
-/// row's ends), instead of one load across two lines.
+/// Population q of the vector block at i of a row of whole blocks, read dx
+/// nodes along x in `row` (its x = 0): a shifted load as two aligned loads
+/// rotated into one (core/simd.hpp; the neighbouring block across the
+/// periodic edge at the row's ends), instead of one load across two lines.
 template <class L, int q, class T, class S>
 inline __attribute__((always_inline)) T load_rotated(const Grid<L::D>& grid, const S* row, int i, int dx) {
   constexpr int W = node::kLanes<T>;
@@ -324,39 +302,16 @@ inline __attribute__((always_inline)) T load_rotated(const Grid<L::D>& grid, con
   return load_population<L, q, T>(row + i);
 }
 
-/// The store of load_shifted: where a wrap block reaches across the edge, the
-/// one lane that wraps goes alone and the other W - 1 together.
-template <class L, int q, class T, bool wrap, class S>
-inline __attribute__((always_inline)) void store_shifted(const Grid<L::D>& grid, S* row, int i, int dx, const T& v) {
-  if constexpr (node::kLanes<T> > 1 && wrap) {
-    constexpr int W = node::kLanes<T>;
-    const int nx = grid.cells[0];
-    if ((dx < 0 && i == 0) || (dx > 0 && i == nx - W)) {
-      S lanes[W];
-      store_population<L, q>(lanes, v);
-      if (dx < 0) {
-        row[nx - 1] = lanes[0];
-        __builtin_memcpy(row, lanes + 1, (W - 1) * sizeof(S));
-      } else {
-        __builtin_memcpy(row + nx - W + 1, lanes, (W - 1) * sizeof(S));
-        row[0] = lanes[W - 1];
-      }
-      return;
-    }
-  }
-  store_population<L, q>(row + x_at<T>(grid, i, dx), v);
-}
-
 /// The start of both sweeps for the block of nodes at i (T = double or a
 /// vector): its post-streaming populations, read from in[q] shifted by dx(q)
 /// in x, its force, and their moments.
-template <class L, class T, bool wrap, class In, class Dx, bool rotated = false>
+template <class L, class T, bool rotated = false, class In, class Dx>
 inline __attribute__((always_inline)) void load_block(const Grid<L::D>& grid, const In& in, Dx dx,
                                                       const std::array<double*, 3>& force, std::size_t base, int i,
                                                       std::array<T, L::Q>& fq, node::Moments<T>& m) {
   node::unroll<L::Q>([&](auto q) {
     if constexpr (rotated) fq[q] = load_rotated<L, q, T>(grid, in[q], i, dx(q));
-    else fq[q] = load_shifted<L, q, T, wrap>(grid, in[q], i, dx(q));
+    else fq[q] = load_population<L, q, T>(in[q] + x_at<T>(grid, i, dx(q)));
   });
   std::array<T, 3> F{};
   for (int d = 0; d < L::D; ++d) __builtin_memcpy(&F[d], force[d] + base + i, sizeof(T));
@@ -407,12 +362,12 @@ inline __attribute__((always_inline)) void Fluid<L>::aa_row(const C& collision, 
       return;
     }
   }
-  walk_row<W, odd>(e.nx, [&]<class T, bool wrap>(int i) __attribute__((always_inline)) {
+  walk_row<W>(e.nx, [&]<class T>(int i) __attribute__((always_inline)) {
     std::array<T, Q> fq;
     node::Moments<T> m;
-    load_block<L, T, wrap>(grid_, in, dx_in, force, base, i, fq, m);
+    load_block<L, T>(grid_, in, dx_in, force, base, i, fq, m);
     collision.template apply<L>(fq, m);
-    node::unroll<Q>([&](auto q) { store_shifted<L, q, T, wrap>(grid_, out[q], i, dx_out(q), fq[q]); });
+    node::unroll<Q>([&](auto q) { store_population<L, q>(out[q] + x_at<T>(grid_, i, dx_out(q)), fq[q]); });
   });
 }
 
@@ -447,10 +402,10 @@ inline __attribute__((always_inline)) void Fluid<L>::aligned_odd_row(const C& co
     store_population<L, q>(lanes, v);
     for (int l = 0; l < count; ++l) p[l] = lanes[from + l];
   };
-  auto block = [&]<bool wrap>(int i) __attribute__((always_inline)) {
+  for (int i = 0; i < nx; i += W) {
     std::array<T, Q> fq;
     node::Moments<T> m;
-    load_block<L, T, wrap, decltype(in), decltype(dx_in), true>(grid_, in, dx_in, force, base, i, fq, m);
+    load_block<L, T, true>(grid_, in, dx_in, force, base, i, fq, m);
     collision.template apply<L>(fq, m);
     const bool first = i == 0, last = i == nx - W;
     node::unroll<Q>([&](auto q) {
@@ -469,10 +424,7 @@ inline __attribute__((always_inline)) void Fluid<L>::aligned_odd_row(const C& co
       }
       if constexpr (c != 0) prev[q] = fq[q];
     });
-  };
-  block.template operator()<true>(0);
-  for (int i = W; i < nx - W; i += W) block.template operator()<false>(i);
-  block.template operator()<true>(nx - W);
+  }
 }
 
 template <class L>
@@ -707,13 +659,13 @@ inline __attribute__((always_inline)) void Fluid<L>::macroscopic_row(int row, co
   // Rows of whole blocks read their shifted populations as aligned loads
   // rotated into one (load_rotated), as the odd sweep does.
   const bool whole_blocks = e.nx % node::kWideLanes<L> == 0 && e.nx >= 2 * node::kWideLanes<L>;
-  walk_row<node::kWideLanes<L>, swapped>(e.nx, [&]<class T, bool wrap>(int i) __attribute__((always_inline)) {
+  walk_row<node::kWideLanes<L>>(e.nx, [&]<class T>(int i) __attribute__((always_inline)) {
     constexpr int lanes = node::kLanes<T>;
     auto load = [&]<int q>() __attribute__((always_inline)) {
       if constexpr (lanes > 1) {
         if (whole_blocks) return load_rotated<L, q, T>(grid_, in[q], i, dx(q));
       }
-      return load_shifted<L, q, T, wrap>(grid_, in[q], i, dx(q));
+      return load_population<L, q, T>(in[q] + x_at<T>(grid_, i, dx(q)));
     };
     const std::uint8_t* need = needed ? needed + base + i : nullptr;
     std::array<T, Q> fq;

@@ -1,4 +1,10 @@
-# The test suite mirrors the source folders. Run with OMP_NUM_THREADS=2.
+# The test suite mirrors the source folders. ctest runs two tests at a time
+# (the presets' jobs = 2) and the cores are never oversubscribed: a test runs
+# on one thread, beside another, unless its name contains "Thread". Those set
+# their own thread counts (1, 2, 3) and compare the bits; they run alone, on
+# both cores (PROCESSORS 2). With two 2-thread tests on 2 cores, OpenMP's
+# spinning barriers made small-grid tests 10-40x slower than alone here, and on
+# one CI machine a 2 s test timed out at 600 s.
 include(GoogleTest)
 
 function(vpump_test name)
@@ -7,7 +13,9 @@ function(vpump_test name)
   target_include_directories(${name} PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
   target_compile_definitions(${name} PRIVATE VPUMP_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
                              VPUMP_LBM_EXE="$<TARGET_FILE:vpump_lbm>" VPUMP_SPECTRAL_EXE="$<TARGET_FILE:vpump_spectral>")
-  gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES ENVIRONMENT OMP_NUM_THREADS=2)
+  gtest_discover_tests(${name} TEST_FILTER "-*Thread*" DISCOVERY_TIMEOUT 60 PROPERTIES ENVIRONMENT OMP_NUM_THREADS=1)
+  gtest_discover_tests(${name} TEST_FILTER "*Thread*" DISCOVERY_TIMEOUT 60
+                       PROPERTIES ENVIRONMENT OMP_NUM_THREADS=2 PROCESSORS 2)
 endfunction()
 
 vpump_test(test_core core/test_config.cpp)
@@ -28,19 +36,21 @@ add_test(NAME vpump_compare.short_case
          COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/apps/test_compare.py
                  ${PROJECT_BINARY_DIR}/apps/vpump_compare ${PROJECT_SOURCE_DIR}/apps/tank2d.ini
                  ${CMAKE_CURRENT_BINARY_DIR}/scratch_compare)
-set_tests_properties(vpump_compare.short_case PROPERTIES ENVIRONMENT OMP_NUM_THREADS=2 TIMEOUT 900)
+set_tests_properties(vpump_compare.short_case PROPERTIES ENVIRONMENT OMP_NUM_THREADS=2 PROCESSORS 2 TIMEOUT 900)
 add_test(NAME vpump_sweep.tiny_sweep
          COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/apps/test_sweep.py
                  ${PROJECT_BINARY_DIR}/apps/vpump_sweep ${PROJECT_SOURCE_DIR}/apps/tank2d.ini
                  ${CMAKE_CURRENT_BINARY_DIR}/scratch_sweep)
-set_tests_properties(vpump_sweep.tiny_sweep PROPERTIES TIMEOUT 300)
+# Two jobs at once: both cores.
+set_tests_properties(vpump_sweep.tiny_sweep PROPERTIES ENVIRONMENT OMP_NUM_THREADS=1 PROCESSORS 2 TIMEOUT 300)
 add_test(NAME claim_count.known_cases
          COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/apps/test_claim.py
                  ${PROJECT_SOURCE_DIR}/scripts/claim-count ${CMAKE_CURRENT_BINARY_DIR}/scratch_claim)
 set_tests_properties(claim_count.known_cases PROPERTIES TIMEOUT 60)
 add_test(NAME vpump_bench.quick_json
          COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/apps/test_bench.py $<TARGET_FILE:vpump_bench>)
-set_tests_properties(vpump_bench.quick_json PROPERTIES ENVIRONMENT OMP_NUM_THREADS=2 TIMEOUT 600)
+# It measures the scaling from 1 to 2 threads: alone, on both cores.
+set_tests_properties(vpump_bench.quick_json PROPERTIES ENVIRONMENT OMP_NUM_THREADS=2 PROCESSORS 2 TIMEOUT 600)
 add_test(NAME vpump_lbm.stops_cleanly_on_a_signal
          COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/apps/test_signal.py $<TARGET_FILE:vpump_lbm>
                  $<TARGET_FILE:vpump_spectral> ${PROJECT_SOURCE_DIR}/apps/tank2d.ini ${CMAKE_CURRENT_BINARY_DIR}/scratch_signal)

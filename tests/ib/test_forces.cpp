@@ -196,7 +196,7 @@ void check_kernels_match_reference(Structure<D> s, unsigned seed) {
 }
 }  // namespace
 
-TEST(ForceKernels, StructureForcesGiveThePlainLoopsBitsOnBothModels) {
+TEST(ForceKernels, StructureForcesGiveThePlainLoopsBitsOnBothModelsAtAnyThreadCount) {
   // loop3d has more than kParallelMarkers points: its sums are made on all threads.
   check_kernels_match_reference(build_tank2d(Tank2DParams{}).structure, 11);
   check_kernels_match_reference(build_loop3d(Loop3DParams{}).structure, 12);

@@ -254,7 +254,7 @@ void expect_fused_equals_separate(const Grid<L::D>& g, Precision precision) {
   omp_set_num_threads(2);
 }
 
-TEST(FastKernel, FusedStepEqualsTheTwoSweeps) {
+TEST(FastKernel, FusedStepEqualsTheTwoSweepsAtAnyThreadCount) {
   for (Precision precision : {Precision::double_, Precision::single}) {
     for (int ny : {2, 3, 4, 9}) {
       Grid<2> g;

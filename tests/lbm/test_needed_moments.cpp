@@ -92,7 +92,7 @@ void expect_needed_moments_exact(const Grid<L::D>& g, Precision precision) {
 // Rows of both kinds (lbm/fluid.cpp, walk_row): node 0, blocks of 8 and of
 // 4, single nodes (33, 11); whole blocks of 8 with wrap blocks at both ends
 // (32, 16).
-TEST(NeededMoments, AreTheFullStepsBitsD2Q9) {
+TEST(NeededMoments, AreTheFullStepsBitsAtAnyThreadCountD2Q9) {
   for (int nx : {33, 32}) {
     Grid<2> g;
     g.cells = {nx, 9};
@@ -101,7 +101,7 @@ TEST(NeededMoments, AreTheFullStepsBitsD2Q9) {
   }
 }
 
-TEST(NeededMoments, AreTheFullStepsBitsD3Q19) {
+TEST(NeededMoments, AreTheFullStepsBitsAtAnyThreadCountD3Q19) {
   for (int nx : {11, 16}) {
     Grid<3> g;
     g.cells = {nx, 7, 6};

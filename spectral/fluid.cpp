@@ -109,11 +109,36 @@ void average_rows(const Lattice<D>& L, const double* src, int a, int b, double* 
   }
 }
 
+/// advect_rows' output: N_a itself, at node i or at the block of nodes from i.
+struct StoreAdvection {
+  double* na;
+  void operator()(std::size_t i, const Block& n) const { simd::store(na + i, n); }
+  void operator()(std::size_t i, double n) const { na[i] = n; }
+};
+
+/// advect_rows' output folded into a stage's right-hand side,
+/// r = u + dt (f / rho - N_a), so that N_a never goes through memory. The
+/// barrier keeps the compiler from contracting N_a's last product into the
+/// subtraction: the same bits as N_a stored and the right-hand side made in a
+/// second pass, as the steps did before (docs/performance.md).
+struct StoreRightHandSide {
+  const double* u;
+  const double* f;
+  double rho, dt;
+  double* r;
+  void operator()(std::size_t i, const Block& n) const {
+    const Block fixed = __builtin_assoc_barrier(n);
+    simd::store(r + i, simd::load<Block>(u + i) + dt * (simd::load<Block>(f + i) / rho - fixed));
+  }
+  void operator()(std::size_t i, double n) const { r[i] = u[i] + dt * (f[i] / rho - __builtin_assoc_barrier(n)); }
+};
+
 /// Rows [r0, r1) of N_a = 1/2 sum_b [ ub (d_b u_a) + d_b (ub u_a) ], ub[b] the
-/// averaged u_b (ub[a] = u_a), d_b the central difference (inv2h = 1 / 2h).
-template <int D>
+/// averaged u_b (ub[a] = u_a), d_b the central difference (inv2h = 1 / 2h),
+/// handed to out(node, value).
+template <int D, class Out>
 void advect_rows(const Lattice<D>& L, double inv2h, const double* ua, const std::array<const double*, D>& ub,
-                 double* na, int r0, int r1) {
+                 const Out& out, int r0, int r1) {
   const int nx = L.n[0];
   for (int row = r0; row < r1; ++row) {
     const int j = row % L.n[1], k = row / L.n[1];
@@ -134,7 +159,7 @@ void advect_rows(const Lattice<D>& L, double inv2h, const double* ua, const std:
           const Block ub_m = periodic_block<Block>(ub[b] + sm[b].row, i, sm[b].sx, nx);
           sum += ub_c * (ua_p - ua_m) + (ub_p * ua_p - ub_m * ua_m);
         }
-        simd::store(na + c0.row + i, 0.5 * inv2h * sum);
+        out(c0.row + i, 0.5 * inv2h * sum);
       }
       continue;
     }
@@ -145,7 +170,7 @@ void advect_rows(const Lattice<D>& L, double inv2h, const double* ua, const std:
         const std::size_t pp = at(sp[b], i, nx), pm = at(sm[b], i, nx);
         sum += ub[b][c] * (ua[pp] - ua[pm]) + (ub[b][pp] * ua[pp] - ub[b][pm] * ua[pm]);
       }
-      na[c] = 0.5 * inv2h * sum;
+      out(c, 0.5 * inv2h * sum);
     };
     edge(0);
     std::array<std::ptrdiff_t, D> op, om;
@@ -161,7 +186,7 @@ void advect_rows(const Lattice<D>& L, double inv2h, const double* ua, const std:
         const std::ptrdiff_t c = c_row + i, pp = op[b] + i, pm = om[b] + i;
         sum += ub[b][c] * (ua[pp] - ua[pm]) + (ub[b][pp] * ua[pp] - ub[b][pm] * ua[pm]);
       }
-      na[c_row + i] = 0.5 * inv2h * sum;
+      out(static_cast<std::size_t>(c_row + i), 0.5 * inv2h * sum);
     }
     if (nx > 1) edge(nx - 1);
   }
@@ -264,7 +289,6 @@ Fluid<D>::Fluid(const Grid<D>& grid, double rho, double nu, double dt)
   u_half_ = VectorField<D>(grid);
   u_next_ = VectorField<D>(grid);
   rhs_ = VectorField<D>(grid);
-  adv_ = VectorField<D>(grid);
   pressure_ = ScalarField<D>(grid);
 
   // FFTW's dimensions are slowest-first; x is our fastest index.
@@ -418,7 +442,8 @@ void Fluid<D>::advection_reference(const VectorField<D>& u, VectorField<D>& out)
 }
 
 template <int D>
-void Fluid<D>::advection(const VectorField<D>& u, VectorField<D>& out) const {
+template <class OutFor>
+void Fluid<D>::advect_into(const VectorField<D>& u, const OutFor& out_for) const {
   // Component by component, each pass parallel over rows (a pass needs the
   // previous one's neighbouring rows complete).
   const Lattice<D> L(grid_);
@@ -431,9 +456,15 @@ void Fluid<D>::advection(const VectorField<D>& u, VectorField<D>& out) const {
 #pragma omp parallel for schedule(static)
       for (int row = 0; row < rows; ++row) average_rows(L, u.component(b), a, b, avg, row, row + 1);
     }
+    const auto out = out_for(a);
 #pragma omp parallel for schedule(static)
-    for (int row = 0; row < rows; ++row) advect_rows<D>(L, 0.5 / grid_.h, u.component(a), ub, out.component(a), row, row + 1);
+    for (int row = 0; row < rows; ++row) advect_rows<D>(L, 0.5 / grid_.h, u.component(a), ub, out, row, row + 1);
   }
+}
+
+template <int D>
+void Fluid<D>::advection(const VectorField<D>& u, VectorField<D>& out) const {
+  advect_into(u, [&](int a) { return StoreAdvection{out.component(a)}; });
 }
 
 template <int D>
@@ -453,17 +484,12 @@ std::array<const double*, D> Fluid<D>::averaged_for(const VectorField<D>& u, int
 template <int D>
 void Fluid<D>::advance(const VectorField<D>& advecting, const VectorField<D>& force, double dt_stage,
                        bool crank_nicolson, VectorField<D>& out) {
-  // rhat = the spectra of rhs = u^n + dt_stage (f/rho - N(advecting)).
+  // rhat = the spectra of rhs = u^n + dt_stage (f/rho - N(advecting)), the
+  // advection folded into the right-hand side as it is made (N never stored).
   // rhat_ is scratch made once (the constructor): a step allocates nothing.
   std::array<std::vector<cplx>, D>& rhat = rhat_;
-  const std::size_t n = grid_.size();
-  auto form_rhs = [&](int a, std::size_t i0, std::size_t i1) {
-    const double* u = u_.component(a);
-    const double* f = force.component(a);
-    const double* N = adv_.component(a);
-    double* r = rhs_.component(a);
-#pragma omp simd
-    for (std::size_t i = i0; i < i1; ++i) r[i] = u[i] + dt_stage * (f[i] / rho_ - N[i]);
+  const auto rhs_of = [&](int a) {
+    return StoreRightHandSide{u_.component(a), force.component(a), rho_, dt_stage, rhs_.component(a)};
   };
   if (D % omp_get_max_threads() == 0) {
     // As many threads as components, or a divisor of it (one thread too):
@@ -477,20 +503,12 @@ void Fluid<D>::advance(const VectorField<D>& advecting, const VectorField<D>& fo
       const std::array<const double*, D> ub = averaged_for(advecting, a);
       for (int b = 0; b < D; ++b)
         if (b != a) average_rows(L, advecting.component(b), a, b, averaged_[a * D + b].data(), 0, rows);
-      advect_rows<D>(L, 0.5 / grid_.h, advecting.component(a), ub, adv_.component(a), 0, rows);
-      form_rhs(a, 0, n);
+      advect_rows<D>(L, 0.5 / grid_.h, advecting.component(a), ub, rhs_of(a), 0, rows);
       fftw_execute_dft_r2c(plans_->forward, rhs_.component(a), reinterpret_cast<fftw_complex*>(rhat[a].data()));
     }
   } else {
-    // A thread count that does not divide D: every pass parallel over nodes,
-    // the right-hand side in one contiguous range of nodes per thread.
-    advection(advecting, adv_);
-#pragma omp parallel
-    {
-      const auto t = static_cast<std::size_t>(omp_get_thread_num());
-      const auto threads = static_cast<std::size_t>(omp_get_num_threads());
-      for (int a = 0; a < D; ++a) form_rhs(a, n * t / threads, n * (t + 1) / threads);
-    }
+    // A thread count that does not divide D: every pass parallel over rows.
+    advect_into(advecting, rhs_of);
     forward(rhs_, rhat.data());
   }
   // Solve (I - alpha nu L) u + G phi = rhs with D u = 0. D commutes with L, so

@@ -93,6 +93,9 @@ class Fluid {
   /// alpha = dt_stage (backward Euler) or dt_stage/2 (Crank-Nicolson).
   void advance(const VectorField<D>& advecting, const VectorField<D>& force, double dt_stage, bool crank_nicolson,
                VectorField<D>& out);
+  /// The advection of u, component a handed to out_for(a), advect_rows' output (fluid.cpp).
+  template <class OutFor>
+  void advect_into(const VectorField<D>& u, const OutFor& out_for) const;
   void forward(const VectorField<D>& in, std::vector<std::complex<double>>* out);
   /// out = the inverse transform of `in`, which holds the spectra already
   /// divided by the grid size (c2r's normalisation, folded into the caller's
@@ -102,7 +105,7 @@ class Fluid {
   Grid<D> grid_;
   double rho_, nu_, dt_;
   std::size_t modes_ = 0;  // r2c modes per field
-  VectorField<D> u_, u_half_, u_next_, rhs_, adv_;
+  VectorField<D> u_, u_half_, u_next_, rhs_;
   ScalarField<D> pressure_;
   bool pressure_valid_ = false;
   double phi_scale_ = 0.0;

@@ -104,13 +104,23 @@ class Stencils {
   /// weights (w[0][a] * wy) * wz, a = 0..3 (wz = 1 in 2D: the same products).
   template <class Visit>
   void for_each_row(std::size_t k, Visit&& visit) const {
+    // The row bases as index(x0, 0, 0) plus y and z offsets, made once per
+    // marker: the same indices as grid_.index(x0, y, z) for every row, not
+    // one product chain per row.
     const MarkerStencil<D>& st = stencils_[k];
+    const std::size_t x0 = grid_.index(st.node[0][0], 0, 0);
+    const auto p = grid_.padded();
+    const auto sy = static_cast<std::size_t>(p[0]);
+    std::array<std::size_t, 4> oy;
+    for (int b = 0; b < 4; ++b) oy[b] = x0 + sy * static_cast<std::size_t>(st.node[1][b]);
     if constexpr (D == 2) {
-      for (int b = 0; b < 4; ++b) visit(grid_.index(st.node[0][0], st.node[1][b]), st.w[1][b], 1.0);
+      for (int b = 0; b < 4; ++b) visit(oy[b], st.w[1][b], 1.0);
     } else {
-      for (int c = 0; c < 4; ++c)
-        for (int b = 0; b < 4; ++b)
-          visit(grid_.index(st.node[0][0], st.node[1][b], st.node[2][c]), st.w[1][b], st.w[2][c]);
+      const std::size_t sz = sy * static_cast<std::size_t>(p[1]);
+      for (int c = 0; c < 4; ++c) {
+        const std::size_t oz = sz * static_cast<std::size_t>(st.node[2][c]);
+        for (int b = 0; b < 4; ++b) visit(oy[b] + oz, st.w[1][b], st.w[2][c]);
+      }
     }
   }
   /// Calls visit(storage index, weight) for every node of marker k, in a fixed order.

@@ -275,10 +275,13 @@ inline void spread_marker(const Stencils<D>& stencils, const Points<D>& F, const
   for (int d = 0; d < D; ++d) amount[d] = F(d, k) * measure(k) * inv_hd;
   if (stencils.contiguous_rows(k)) {
     // The same products and sums as below, four contiguous nodes at a time.
+    // The component pointers as locals: store_row's memcpy may alias any
+    // object, so the caller's array would be read again after every store.
+    const std::array<double*, D> fl = f;
     const Row4 wx = load_row(stencils[k].w[0].data());
     stencils.for_each_row(k, [&](std::size_t base, double wy, double wz) {
       const Row4 w = D == 2 ? wx * wy : (wx * wy) * wz;
-      for (int d = 0; d < D; ++d) store_row(f[d] + base, load_row(f[d] + base) + w * amount[d]);
+      for (int d = 0; d < D; ++d) store_row(fl[d] + base, load_row(fl[d] + base) + w * amount[d]);
       if (mark) {
         constexpr std::uint32_t ones = 0x01010101u;
         std::memcpy(mark + base, &ones, sizeof ones);

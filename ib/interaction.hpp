@@ -65,21 +65,22 @@ class Stencils {
     grid_ = grid;
     stencils_.resize(X.cols());
     const int n = static_cast<int>(X.cols());
+    bool moved = prepare_slabs();
     if (kernel.kind == KernelKind::cosine4) {
-      update_cosine4(grid, X, offset);
-      build_slabs();
-      return;
-    }
-#pragma omp parallel for schedule(static) if (static_cast<std::size_t>(n) >= kParallelMarkers)
-    for (int k = 0; k < n; ++k) {
-      MarkerStencil<D>& st = stencils_[k];
-      for (int d = 0; d < D; ++d) {
-        int first = 0;
-        kernel.weights(X(d, k) / grid.h - offset[d], first, st.w[d].data());
-        for (int a = 0; a < support_; ++a) st.node[d][a] = grid.wrap(first + a, d);
+      update_cosine4(grid, X, offset, moved);
+    } else {
+#pragma omp parallel for schedule(static) reduction(|| : moved) if (static_cast<std::size_t>(n) >= kParallelMarkers)
+      for (int k = 0; k < n; ++k) {
+        MarkerStencil<D>& st = stencils_[k];
+        for (int d = 0; d < D; ++d) {
+          int first = 0;
+          kernel.weights(X(d, k) / grid.h - offset[d], first, st.w[d].data());
+          for (int a = 0; a < support_; ++a) st.node[d][a] = grid.wrap(first + a, d);
+        }
+        moved = assign_slab(k) || moved;
       }
     }
-    build_slabs();
+    if (moved) sort_slabs();
   }
   [[nodiscard]] int support() const { return support_; }
   /// Number of colouring slabs along the longest axis (even), or 0 if the grid is too thin to colour.
@@ -142,11 +143,12 @@ class Stencils {
  private:
   /// The cosine kernel's stencils, the same arithmetic as DeltaKernel::weights,
   /// in blocks of markers: the weights of a block are one vectorised loop.
-  void update_cosine4(const Grid<D>& grid, const Points<D>& X, const std::array<double, D>& offset) {
+  void update_cosine4(const Grid<D>& grid, const Points<D>& X, const std::array<double, D>& offset, bool& moved) {
     constexpr int block = 64;
     const int n = static_cast<int>(X.cols());
     const int blocks = (n + block - 1) / block;
-#pragma omp parallel for schedule(static) if (static_cast<std::size_t>(n) >= kParallelMarkers)
+    bool any = false;
+#pragma omp parallel for schedule(static) reduction(|| : any) if (static_cast<std::size_t>(n) >= kParallelMarkers)
     for (int b = 0; b < blocks; ++b) {
       const int k0 = b * block, m = std::min(block, n - k0);
       alignas(64) double r[block * D];
@@ -188,13 +190,23 @@ class Stencils {
         w[2][i] = 0.25 * (1.0 - c);
         w[3][i] = 0.25 * (1.0 - sn);
       }
-      for (int j = 0; j < m; ++j)
+      for (int j = 0; j < m; ++j) {
         for (int d = 0; d < D; ++d)
           for (int a = 0; a < 4; ++a) stencils_[k0 + j].w[d][a] = w[a][j * D + d];
+        any = assign_slab(k0 + j) || any;
+      }
     }
+    moved = moved || any;
   }
 
-  void build_slabs() {
+  // The colouring's slabs, kept up to date in three parts: prepare_slabs
+  // before the stencils are made, assign_slab for each marker as its stencil
+  // is made (in the same parallel loop: no serial pass over the markers), and
+  // sort_slabs after, only when a marker changed slab.
+
+  /// Sets the slabs for the grid; returns whether the lists must be sorted
+  /// anew whatever the markers do (first call, another grid or marker count).
+  bool prepare_slabs() {
     // Slabs of width n / slabs (the last one takes the remainder), at least
     // one support wide. A stencil starting in slab s covers part of s and s + 1
     // only, so an even slab count keeps same-parity slabs apart across the wrap.
@@ -209,28 +221,37 @@ class Stencils {
     if (slabs_ < 2) {
       slabs_ = 0;
       slab_width_ = 0;
-      return;
+      return false;
     }
     const int width = n / slabs_;
     const int markers = static_cast<int>(stencils_.size());
     // The buffers are members: this runs at every marker move, so it allocates
     // only once. Markers move a small fraction of a cell per step, so mostly
     // no marker changes slab, and then the sorted lists stand as they are.
-    bool moved = width != slab_width_ || axis != slab_axis_ || static_cast<int>(slab_of_.size()) != markers ||
-                 static_cast<int>(slab_start_.size()) != slabs_ + 1 || static_cast<int>(slab_of_node_.size()) != n;
+    const bool moved = width != slab_width_ || axis != slab_axis_ || static_cast<int>(slab_of_.size()) != markers ||
+                       static_cast<int>(slab_start_.size()) != slabs_ + 1 ||
+                       static_cast<int>(slab_of_node_.size()) != n;
     if (moved) {
       slab_of_node_.resize(n);  // the slab of each node along the axis: no division per marker
       for (int i = 0; i < n; ++i) slab_of_node_[i] = std::min(i / width, slabs_ - 1);
+      slab_of_.assign(markers, -1);
     }
     slab_width_ = width;
     slab_axis_ = axis;
-    slab_of_.resize(markers);
-    for (int k = 0; k < markers; ++k) {
-      const int s = slab_of_node_[stencils_[k].node[axis][0]];
-      moved = moved || s != slab_of_[k];
-      slab_of_[k] = s;
-    }
-    if (!moved) return;
+    return moved;
+  }
+  /// Marker k's slab from its new stencil; returns whether it changed.
+  bool assign_slab(int k) {
+    if (slabs_ == 0) return false;
+    const int s = slab_of_node_[stencils_[k].node[slab_axis_][0]];
+    const bool changed = s != slab_of_[k];
+    slab_of_[k] = s;
+    return changed;
+  }
+  /// The markers of each slab in index order (a stable counting sort).
+  void sort_slabs() {
+    if (slabs_ == 0) return;
+    const int markers = static_cast<int>(stencils_.size());
     slab_start_.assign(slabs_ + 1, 0);
     slab_marker_.resize(markers);
     for (int k = 0; k < markers; ++k) ++slab_start_[slab_of_[k] + 1];

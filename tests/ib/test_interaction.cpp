@@ -272,30 +272,49 @@ TEST(Interaction, MacRowLoopsMatchThePerNodeLoops2D) { check_mac_row_paths<2>({2
 
 TEST(Interaction, MacRowLoopsMatchThePerNodeLoops3D) { check_mac_row_paths<3>({16, 10, 12}, 150); }
 
-TEST(Interaction, StencilsUpdatedInPlaceEqualFreshOnesAsMarkersMove) {
-  // Stencils::update keeps its slab lists while no marker changes slab and
-  // re-sorts them when one does: either way the spreading equals that of
-  // stencils built afresh for the same positions, bit for bit.
-  Grid<2> g;
-  g.cells = {40, 12};
+namespace {
+/// Stencils::update keeps its slab lists while no marker changes slab and
+/// re-sorts them when one does: either way the spreading equals that of
+/// stencils built afresh for the same positions, bit for bit. `axis` is the
+/// grid's longest, along which the slabs lie and the markers move.
+template <int D>
+void check_stencils_updated_in_place(std::array<int, D> cells, int axis, int markers, const char* kernel_name) {
+  Grid<D> g;
+  g.cells = cells;
   g.h = 0.5;
-  const DeltaKernel kernel = make_kernel("cosine4");
+  const DeltaKernel kernel = make_kernel(kernel_name);
   std::mt19937 rng(23);
-  Points<2> X, F;
+  Points<D> X, F;
   Eigen::VectorXd dA;
-  random_markers(g, 300, rng, X, F, dA);
-  Stencils<2> reused(kernel, g, X);
+  random_markers(g, markers, rng, X, F, dA);
+  Stencils<D> reused(kernel, g, X);
   ASSERT_GE(reused.slabs(), 2);
   // Small moves (no slab change for most steps), then a large one (many change).
   for (const double move : {1e-3, 1e-3, 0.3 * g.h, 1e-3, 4.0 * g.h}) {
-    X.row(0).array() += move;
+    X.row(axis).array() += move;
     reused.update(kernel, g, X);
-    const Stencils<2> fresh(kernel, g, X);
-    VectorField<2> a(g), b(g);
+    const Stencils<D> fresh(kernel, g, X);
+    VectorField<D> a(g), b(g);
     spread(reused, F, dA, a);
     spread(fresh, F, dA, b);
-    for (int d = 0; d < 2; ++d)
+    for (int d = 0; d < D; ++d)
       for (std::size_t i = 0; i < g.storage_size(); ++i)
         ASSERT_EQ(a.component(d)[i], b.component(d)[i]) << "move " << move << " component " << d << " node " << i;
   }
+}
+}  // namespace
+
+TEST(Interaction, StencilsUpdatedInPlaceEqualFreshOnesAsMarkersMove) {
+  check_stencils_updated_in_place<2>({40, 12}, 0, 300, "cosine4");
+  check_stencils_updated_in_place<2>({40, 12}, 0, 300, "peskin4");  // the generic kernel loop
+}
+
+TEST(Interaction, StencilsUpdatedInPlaceEqualFreshOnesAtAnyThreadCount) {
+  // Above kParallelMarkers: the slabs are found in the parallel stencil loops.
+  for (int threads : {1, 2, 3}) {
+    omp_set_num_threads(threads);
+    check_stencils_updated_in_place<3>({10, 12, 24}, 2, 20000, "cosine4");
+    check_stencils_updated_in_place<3>({10, 12, 24}, 2, 20000, "peskin4");
+  }
+  omp_set_num_threads(2);
 }

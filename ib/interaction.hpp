@@ -23,6 +23,9 @@
 #include <cstring>
 #include <vector>
 
+#include <omp.h>
+
+#include "core/balance.hpp"
 #include "core/grid.hpp"
 #include "geometry/structure.hpp"
 #include "ib/kernels.hpp"
@@ -93,6 +96,9 @@ class Stencils {
   [[nodiscard]] std::size_t size() const { return stencils_.size(); }
   [[nodiscard]] const MarkerStencil<D>& operator[](std::size_t k) const { return stencils_[k]; }
   [[nodiscard]] const Grid<D>& grid() const { return grid_; }
+  /// The threads' shares of the loops over these markers whose results do not
+  /// depend on them (interpolation), by each thread's speed (core/balance.hpp).
+  LoadBalance& balance() const { return balance_; }
 
   /// Whether marker k's stencil is four nodes in a row along x without a
   /// wrap, so each of its x rows is contiguous in memory (for_each_row).
@@ -266,6 +272,7 @@ class Stencils {
   int slabs_ = 0;
   int slab_width_ = 0, slab_axis_ = 0;  // what the slab lists were sorted for (width 0: none yet)
   std::vector<int> slab_start_, slab_marker_, slab_of_, slab_of_node_, fill_;
+  mutable LoadBalance balance_;
 };
 
 /// Runs spread_one(k) over all markers in the coloured order (see the top of this file).
@@ -351,9 +358,8 @@ void interpolate(const Stencils<D>& stencils, const VectorField<D>& velocity, Po
   U.resize(D, static_cast<Eigen::Index>(stencils.size()));
   std::array<const double*, D> u{};
   for (int d = 0; d < D; ++d) u[d] = velocity.component(d);
-  const int markers = static_cast<int>(stencils.size());
-#pragma omp parallel for schedule(static) if (stencils.size() >= kParallelMarkers)
-  for (int k = 0; k < markers; ++k) {
+  const long markers = static_cast<long>(stencils.size());
+  auto one = [&](long k) __attribute__((always_inline)) {
     std::array<double, D> sum{};
     if (stencils.contiguous_rows(k)) {
       // Four partial sums per component, one per x offset, added at the end:
@@ -371,7 +377,24 @@ void interpolate(const Stencils<D>& stencils, const VectorField<D>& velocity, Po
       });
     }
     for (int d = 0; d < D; ++d) U(d, k) = sum[d];
+  };
+  if (stencils.size() < kParallelMarkers) {
+    for (long k = 0; k < markers; ++k) one(k);
+    return;
   }
+  // Contiguous runs of markers, sized by the threads' speeds: each marker's
+  // sums are the same whichever thread makes them.
+  LoadBalance& balance = stencils.balance();
+  balance.prepare(omp_get_max_threads());
+#pragma omp parallel
+  {
+    const int threads = omp_get_num_threads(), t = omp_get_thread_num();
+    const auto start = LoadBalance::Clock::now();
+    const auto [first, last] = balance.range(t, threads, markers);
+    for (long k = first; k < last; ++k) one(k);
+    balance.record(t, threads, last - first, LoadBalance::seconds_since(start));
+  }
+  balance.update();
 }
 
 /// Component a of F spread onto one scalar grid (a MAC component) with its own stencils.

@@ -459,19 +459,25 @@ __attribute__((flatten)) void Fluid<L>::fused_step_with(const C& collision, cons
   auto moments = [&](int unit) __attribute__((always_inline)) {
     for (int r = 0; r < rows_per_unit; ++r) macroscopic_row<!odd, clear_force, false, S>(unit * rows_per_unit + r, needed);
   };
+  // Contiguous slabs per thread, sized by each thread's speed in the last
+  // steps (core/balance.hpp): the values do not depend on the split.
+  balance_.prepare(omp_get_max_threads());
 #pragma omp parallel
   {
     const int threads = omp_get_num_threads(), t = omp_get_thread_num();
-    const int lo = static_cast<int>(static_cast<long>(units) * t / threads);
-    const int hi = static_cast<int>(static_cast<long>(units) * (t + 1) / threads);
+    const auto start = LoadBalance::Clock::now();
+    const auto [first, last] = balance_.range(t, threads, units);
+    const int lo = static_cast<int>(first), hi = static_cast<int>(last);
     for (int unit = lo; unit < hi; ++unit) {
       sweep(unit);
       if (unit - 1 > lo) moments(unit - 1);
     }
+    balance_.record(t, threads, hi - lo, LoadBalance::seconds_since(start));
 #pragma omp barrier
     if (hi > lo) moments(lo);
     if (hi - 1 > lo) moments(hi - 1);
   }
+  balance_.update();
   swapped_ = !odd;
 }
 

@@ -19,6 +19,7 @@
 #include <string>
 #include <vector>
 
+#include "core/balance.hpp"
 #include "core/grid.hpp"
 #include "core/state.hpp"
 #include "lbm/collision.hpp"
@@ -196,6 +197,7 @@ class Fluid {
   mutable VectorField<D> u_;
   mutable bool partial_ = false;
   std::vector<std::uint8_t> need_;  // the last step's `needed`, while partial_
+  LoadBalance balance_;             // the threads' shares of a step's slabs, by their speed
 };
 
 extern template class Fluid<D2Q9>;

@@ -4,7 +4,9 @@
 # their own thread counts (1, 2, 3) and compare the bits; they run alone, on
 # both cores (PROCESSORS 2). With two 2-thread tests on 2 cores, OpenMP's
 # spinning barriers made small-grid tests 10-40x slower than alone here, and on
-# one CI machine a 2 s test timed out at 600 s.
+# one CI machine a 2 s test timed out at 600 s. The timeouts (the presets'
+# 1200 s, and those below) are 20-100 times the tests' times here: they catch
+# a hang, not a slow or stalled machine.
 include(GoogleTest)
 
 function(vpump_test name)
@@ -42,19 +44,19 @@ add_test(NAME vpump_sweep.tiny_sweep
                  ${PROJECT_BINARY_DIR}/apps/vpump_sweep ${PROJECT_SOURCE_DIR}/apps/tank2d.ini
                  ${CMAKE_CURRENT_BINARY_DIR}/scratch_sweep)
 # Two jobs at once: both cores.
-set_tests_properties(vpump_sweep.tiny_sweep PROPERTIES ENVIRONMENT OMP_NUM_THREADS=1 PROCESSORS 2 TIMEOUT 300)
+set_tests_properties(vpump_sweep.tiny_sweep PROPERTIES ENVIRONMENT OMP_NUM_THREADS=1 PROCESSORS 2 TIMEOUT 900)
 add_test(NAME claim_count.known_cases
          COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/apps/test_claim.py
                  ${PROJECT_SOURCE_DIR}/scripts/claim-count ${CMAKE_CURRENT_BINARY_DIR}/scratch_claim)
-set_tests_properties(claim_count.known_cases PROPERTIES TIMEOUT 60)
+set_tests_properties(claim_count.known_cases PROPERTIES TIMEOUT 300)
 add_test(NAME vpump_bench.quick_json
          COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/apps/test_bench.py $<TARGET_FILE:vpump_bench>)
 # It measures the scaling from 1 to 2 threads: alone, on both cores.
-set_tests_properties(vpump_bench.quick_json PROPERTIES ENVIRONMENT OMP_NUM_THREADS=2 PROCESSORS 2 TIMEOUT 600)
+set_tests_properties(vpump_bench.quick_json PROPERTIES ENVIRONMENT OMP_NUM_THREADS=2 PROCESSORS 2 TIMEOUT 900)
 add_test(NAME vpump_lbm.stops_cleanly_on_a_signal
          COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/apps/test_signal.py $<TARGET_FILE:vpump_lbm>
                  $<TARGET_FILE:vpump_spectral> ${PROJECT_SOURCE_DIR}/apps/tank2d.ini ${CMAKE_CURRENT_BINARY_DIR}/scratch_signal)
-set_tests_properties(vpump_lbm.stops_cleanly_on_a_signal PROPERTIES ENVIRONMENT OMP_NUM_THREADS=1 TIMEOUT 300)
+set_tests_properties(vpump_lbm.stops_cleanly_on_a_signal PROPERTIES ENVIRONMENT OMP_NUM_THREADS=1 TIMEOUT 900)
 add_test(NAME vpump_lbm.restart_is_bitwise_exact
          COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/apps/test_restart.py $<TARGET_FILE:vpump_lbm>
                  $<TARGET_FILE:vpump_spectral> ${PROJECT_SOURCE_DIR}/apps/tank2d.ini ${PROJECT_SOURCE_DIR}/apps/loop3d.ini
@@ -83,7 +85,7 @@ if(VPUMP_CLANGXX)
   set(fuzz_out ${CMAKE_CURRENT_BINARY_DIR}/fuzz_corpus)
   add_test(NAME fuzz.config_and_set_parsing
            COMMAND sh -c "rm -rf '${fuzz_out}' && mkdir -p '${fuzz_out}' && exec '${fuzz_exe}' -runs=20000 -max_total_time=120 -timeout=5 -max_len=4096 -seed=1 -print_final_stats=1 '${fuzz_out}' '${CMAKE_CURRENT_SOURCE_DIR}/fuzz/corpus'")
-  set_tests_properties(fuzz.config_and_set_parsing PROPERTIES TIMEOUT 600)
+  set_tests_properties(fuzz.config_and_set_parsing PROPERTIES TIMEOUT 900)
 else()
   message(WARNING "clang++ not found: the fuzz test of the INI parsing is not built (scripts/install-deps installs it)")
 endif()

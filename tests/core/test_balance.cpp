@@ -40,7 +40,7 @@ TEST(LoadBalance, StartsEqualAndTilesTheItemsWhateverTheSpeeds) {
   }
 }
 
-TEST(LoadBalance, GivesTheFasterThreadMoreAndSettlesAtTheSpeedRatio) {
+TEST(LoadBalance, GivesTheFasterOneMoreAndSettlesAtTheSpeedRatio) {
   LoadBalance b;
   b.prepare(2);
   // Thread 1 takes 1.5 times as long per item as thread 0.

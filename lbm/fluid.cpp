@@ -149,6 +149,13 @@ struct Extent {
   explicit Extent(const Grid<D>& g) : nx(g.cells[0]), ny(g.cells[1]), nz(D == 3 ? g.cells[D - 1] : 1) {}
 };
 
+/// Whether walk_row takes a row of nx nodes in whole Wide-node blocks only
+/// (the rows whose shifted populations load_rotated and aligned_odd_row read).
+template <int Wide>
+constexpr bool whole_block_row(int nx) {
+  return nx % Wide == 0 && nx >= 2 * Wide;
+}
+
 /// Walks a row of nx nodes as the fast sweeps do, calling
 /// body.operator()<T>(i) for the block of nodes that starts at i, with T =
 /// double or a vector of doubles. Rows of whole Wide-node vectors (the
@@ -163,7 +170,7 @@ struct Extent {
 template <int Wide, class Body>
 inline __attribute__((always_inline)) void walk_row(int nx, Body&& body) {
   using Vec = node::VecW<Wide>;
-  if (nx % Wide == 0 && nx >= 2 * Wide) {
+  if (whole_block_row<Wide>(nx)) {
     for (int i = 0; i < nx; i += Wide) body.template operator()<Vec>(i);
     return;
   }
@@ -357,7 +364,7 @@ inline __attribute__((always_inline)) void Fluid<L>::aa_row(const C& collision, 
   constexpr auto dx_out = [](int q) { return odd ? L::c[q][0] : 0; };
   constexpr int W = node::kWideLanes<L>;
   if constexpr (odd) {
-    if (e.nx % W == 0 && e.nx >= 2 * W) {
+    if (whole_block_row<W>(e.nx)) {
       aligned_odd_row(collision, in, out, force, base);
       return;
     }
@@ -664,7 +671,7 @@ inline __attribute__((always_inline)) void Fluid<L>::macroscopic_row(int row, co
   }
   // Rows of whole blocks read their shifted populations as aligned loads
   // rotated into one (load_rotated), as the odd sweep does.
-  const bool whole_blocks = e.nx % node::kWideLanes<L> == 0 && e.nx >= 2 * node::kWideLanes<L>;
+  const bool whole_blocks = whole_block_row<node::kWideLanes<L>>(e.nx);
   walk_row<node::kWideLanes<L>>(e.nx, [&]<class T>(int i) __attribute__((always_inline)) {
     constexpr int lanes = node::kLanes<T>;
     auto load = [&]<int q>() __attribute__((always_inline)) {

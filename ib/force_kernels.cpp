@@ -1,11 +1,9 @@
 // StructureForces (see forces.hpp): compute_forces' arithmetic, rounding for
 // rounding, in parallel and vectorised.
 //
-// This file is compiled without contraction into fused multiply-adds
-// (CMakeLists.txt), and the places where the compiler fused the plain loops'
-// expressions (forces.cpp, -O3 -march=native) are written here as std::fma:
-// in 3D the z term of |dX|^2, and the bend's X_i - 2 X_j (exact either way).
-// The tests ForceKernels.* hold the two to the same bits.
+// This file and forces.cpp are compiled without contraction into fused
+// multiply-adds (CMakeLists.txt), so that the two round every operation
+// alike. The tests ForceKernels.* hold them to the same bits.
 #include <algorithm>
 #include <cmath>
 #include <cstddef>
@@ -21,6 +19,63 @@ namespace vpump {
 namespace {
 /// Links (bends) per chunk: the chunk's inputs and terms stay in the L1 cache.
 constexpr std::size_t kChunk = 256;
+
+/// F_k = (0 + c_t (Z - X)) + S_k / dA_k, as compute_forces rounds it, for
+/// points [p0, p1), with f holding S there.
+template <int D>
+void finish_points(const double* X, const double* Z, const double* tether, const double* dA, double* f, int p0,
+                   int p1) {
+#pragma omp simd
+  for (int k = p0; k < p1; ++k)
+    for (int d = 0; d < D; ++d) f[D * k + d] = (0.0 + (Z[D * k + d] - X[D * k + d]) * tether[k]) + f[D * k + d] / dA[k];
+}
+
+/// A tube's links l = 2 c (+1 for axial ones) of one ring, c < nc, from
+/// `first`: pull = (c_s (|dx| / L0 - 1) / |dx|) dx, with the differences dx
+/// by component (nc each); `scratch` holds 2 nc. Returns the shortest length.
+template <int D>
+double tube_pulls(const Link* __restrict first, const double* __restrict dx, int nc, double* __restrict scratch,
+                  double* __restrict out) {
+  // The links' constants in rows first (strided loads are not vectorised on this CPU family).
+  double* __restrict const stiffness = scratch;
+  double* __restrict const rest = scratch + nc;
+  for (int c = 0; c < nc; ++c) {
+    stiffness[c] = first[2 * c].stiffness;
+    rest[c] = first[2 * c].rest;
+  }
+  double shortest = 1.0;
+#pragma omp simd reduction(min : shortest)
+  for (int c = 0; c < nc; ++c) {
+    double sq = dx[c] * dx[c] + dx[nc + c] * dx[nc + c];
+    if constexpr (D == 3) sq = sq + dx[2 * nc + c] * dx[2 * nc + c];
+    const double len = std::sqrt(sq);
+    shortest = std::min(shortest, len);
+    const double safe = len == 0.0 ? 1.0 : len;  // keeps a zero link's lane finite; the call is redone
+    const double tension = stiffness[c] * (safe / rest[c] - 1.0);
+    const double per_length = tension / safe;
+    for (int d = 0; d < D; ++d) out[d * nc + c] = per_length * dx[d * nc + c];
+  }
+  return shortest;
+}
+
+/// A tube's bends b = 2 c (+1), c < nc, from `first` with their rest excess
+/// from `rest`: g = c_b' ((X_i - 2 X_j + X_k) - rest), X_i, X_j, X_k by
+/// component; `scratch` holds (D + 1) nc.
+template <int D>
+void tube_bend_terms(const Bend* __restrict first, const double* __restrict rest, const double* __restrict pi,
+                     const double* __restrict pj, const double* __restrict pk, int nc, double* __restrict scratch,
+                     double* __restrict out) {
+  double* __restrict const stiffness = scratch;
+  double* __restrict const excess = scratch + nc;  // the rest excess by component
+  for (int c = 0; c < nc; ++c) {
+    stiffness[c] = first[2 * c].stiffness;
+    for (int d = 0; d < D; ++d) excess[d * nc + c] = rest[2 * D * c + d];
+  }
+  for (int d = 0; d < D; ++d)
+#pragma omp simd
+    for (int c = 0; c < nc; ++c)
+      out[d * nc + c] = stiffness[c] * (pi[d * nc + c] - 2.0 * pj[d * nc + c] + pk[d * nc + c] - excess[d * nc + c]);
+}
 }  // namespace
 
 template <int D>
@@ -40,6 +95,100 @@ StructureForces<D>::StructureForces(const Structure<D>& s)
     check(b.j);
     check(b.k);
   }
+  recognise_tube(s);
+}
+
+template <int D>
+void StructureForces<D>::recognise_tube(const Structure<D>& s) {
+  const int n = points_;
+  if (n < 9 || links_ != 2 * static_cast<std::size_t>(n) || (bends_ != 0 && bends_ != links_)) return;
+  const int nc = s.links[1].j;  // point 0's axial link reaches point nc
+  if (nc < 3 || n % nc != 0 || n / nc < 3) return;
+  const int rings = n / nc;
+  auto id = [&](int a, int c) { return ((a + rings) % rings) * nc + (c + nc) % nc; };
+  for (int k = 0; k < n; ++k) {
+    const int a = k / nc, c = k % nc;
+    const Link& r = s.links[2 * static_cast<std::size_t>(k)];
+    const Link& x = s.links[2 * static_cast<std::size_t>(k) + 1];
+    if (r.i != k || r.j != id(a, c + 1) || x.i != k || x.j != id(a + 1, c)) return;
+    if (bends_ == 0) continue;
+    const Bend& br = s.bends[2 * static_cast<std::size_t>(k)];
+    const Bend& bx = s.bends[2 * static_cast<std::size_t>(k) + 1];
+    if (br.i != id(a, c - 1) || br.j != k || br.k != id(a, c + 1) || bx.i != id(a - 1, c) || bx.j != k ||
+        bx.k != id(a + 1, c))
+      return;
+  }
+
+  // Each point's terms in the plain loops' order: links by index, then bends.
+  std::vector<Listed> all(static_cast<std::size_t>(n));
+  auto term = [&](std::size_t owner_item, bool bend, int point, Role role) {
+    const int owner = static_cast<int>(owner_item / 2);
+    const bool axial = owner_item % 2 == 1;
+    int ring = owner / nc - point / nc;
+    if (ring == rings - 1) ring = -1;
+    if (ring == 1 - rings) ring = 1;
+    Listed& l = all[static_cast<std::size_t>(point)];
+    l.c = point % nc;
+    const Kind kind = bend ? (axial ? axial_bend : ring_bend) : (axial ? axial_link : ring_link);
+    l.terms[static_cast<std::size_t>(l.count++)] = {kind, role, static_cast<std::int8_t>(ring), owner % nc};
+  };
+  for (std::size_t l = 0; l < links_; ++l) {
+    term(l, false, s.links[l].i, add);
+    term(l, false, s.links[l].j, subtract);
+  }
+  for (std::size_t b = 0; b < bends_; ++b) {
+    term(b, true, s.bends[b].i, subtract);
+    term(b, true, s.bends[b].j, add_twice);
+    term(b, true, s.bends[b].k, subtract);
+  }
+  // The order of most points (those away from the ends of the rings and from
+  // the first and last ring): the one the vectors sum in.
+  auto common = [&](int c) {
+    Listed l;
+    l.c = c;
+    const std::array<Term, 10> t = {{{axial_link, subtract, -1, c},
+                                     {ring_link, subtract, 0, c - 1},
+                                     {ring_link, add, 0, c},
+                                     {axial_link, add, 0, c},
+                                     {axial_bend, subtract, -1, c},
+                                     {ring_bend, subtract, 0, c - 1},
+                                     {ring_bend, add_twice, 0, c},
+                                     {axial_bend, add_twice, 0, c},
+                                     {ring_bend, subtract, 0, c + 1},
+                                     {axial_bend, subtract, 1, c}}};
+    l.count = bends_ == 0 ? 4 : 10;
+    std::copy(t.begin(), t.begin() + l.count, l.terms.begin());
+    return l;
+  };
+  auto same = [](const Listed& a, const Listed& b) {
+    return a.count == b.count && std::equal(a.terms.begin(), a.terms.begin() + a.count, b.terms.begin());
+  };
+  tube_.rings = rings;
+  tube_.ring = nc;
+  tube_.bends = bends_ != 0;
+  tube_.lo.assign(static_cast<std::size_t>(rings), 0);
+  tube_.hi.assign(static_cast<std::size_t>(rings), 0);
+  tube_.first.assign(static_cast<std::size_t>(rings) + 1, 0);
+  for (int a = 0; a < rings; ++a) {
+    // The longest run of points in the common order goes by vectors.
+    int best_lo = 0, best_hi = 0;
+    for (int c = 0; c < nc;) {
+      if (!same(all[static_cast<std::size_t>(a * nc + c)], common(c))) {
+        ++c;
+        continue;
+      }
+      int e = c;
+      while (e < nc && same(all[static_cast<std::size_t>(a * nc + e)], common(e))) ++e;
+      if (e - c > best_hi - best_lo) best_lo = c, best_hi = e;
+      c = e;
+    }
+    tube_.lo[static_cast<std::size_t>(a)] = best_lo;
+    tube_.hi[static_cast<std::size_t>(a)] = best_hi;
+    tube_.first[static_cast<std::size_t>(a)] = static_cast<int>(tube_.listed.size());
+    for (int c = 0; c < nc; ++c)
+      if (c < best_lo || c >= best_hi) tube_.listed.push_back(all[static_cast<std::size_t>(a * nc + c)]);
+  }
+  tube_.first[static_cast<std::size_t>(rings)] = static_cast<int>(tube_.listed.size());
 }
 
 template <int D>
@@ -53,14 +202,14 @@ auto StructureForces<D>::shares(const Structure<D>& s, int threads) -> const std
     sh.p0 = static_cast<int>(static_cast<long long>(points_) * t / threads);
     sh.p1 = static_cast<int>(static_cast<long long>(points_) * (t + 1) / threads);
     auto mine = [&](int point) { return point >= sh.p0 && point < sh.p1; };
-    auto add = [](std::vector<Run>& runs, std::size_t at) {
+    auto extend = [](std::vector<Run>& runs, std::size_t at) {
       if (!runs.empty() && at - runs.back().end <= kChunk / 4) runs.back().end = at + 1;
       else runs.push_back({at, at + 1});
     };
     for (std::size_t l = 0; l < links_; ++l)
-      if (mine(s.links[l].i) || mine(s.links[l].j)) add(sh.links, l);
+      if (mine(s.links[l].i) || mine(s.links[l].j)) extend(sh.links, l);
     for (std::size_t b = 0; b < bends_; ++b)
-      if (mine(s.bends[b].i) || mine(s.bends[b].j) || mine(s.bends[b].k)) add(sh.bends, b);
+      if (mine(s.bends[b].i) || mine(s.bends[b].j) || mine(s.bends[b].k)) extend(sh.bends, b);
   }
   return out;
 }
@@ -69,6 +218,15 @@ template <int D>
 void StructureForces<D>::compute(const Structure<D>& s, Points<D>& F) {
   if (s.size() != points_ || s.links.size() != links_ || s.bends.size() != bends_)
     throw std::logic_error("StructureForces: the structure's points, links or bends changed after construction");
+  F.resize(D, points_);
+  if (tube() && compute_tube(s, F.data())) return;
+  compute_any(s, F.data());
+}
+
+template <int D>
+bool StructureForces<D>::compute_tube(const Structure<D>& s, double* const f) {
+  const int R = tube_.rings, nc = tube_.ring;
+  const bool with_bends = tube_.bends;
   const Link* links = s.links.data();
   const Bend* bends = s.bends.data();
   const double* X = s.position.data();
@@ -76,8 +234,161 @@ void StructureForces<D>::compute(const Structure<D>& s, Points<D>& F) {
   const double* tether = s.tether.data();
   const double* rest = s.bend_rest.data();
   const double* dA = s.measure.data();
-  F.resize(D, points_);
-  double* const f = F.data();
+  const bool parallel = static_cast<std::size_t>(points_) >= kParallelMarkers && omp_get_max_threads() > 1;
+  const int threads = parallel ? omp_get_max_threads() : 1;
+  // Per thread: 5 rings of positions, 2 of axial pulls, 3 of axial bend
+  // terms, 1 of ring pulls, of ring bend terms and of sums, and 3 of
+  // scratch, D x nc each (by component), and (D + 1) nc of constants.
+  const std::size_t slab = static_cast<std::size_t>(D) * static_cast<std::size_t>(nc);
+  if (work_.size() < static_cast<std::size_t>(threads)) work_.resize(static_cast<std::size_t>(threads));
+  bool zero_length = false;
+#pragma omp parallel num_threads(threads) if (parallel) reduction(|| : zero_length)
+  {
+    const int t = omp_get_thread_num();
+    const bool whole = omp_get_num_threads() != threads;
+    if (!whole || t == 0) {
+      const int a0 = whole ? 0 : static_cast<int>(static_cast<long long>(R) * t / threads);
+      const int a1 = whole ? R : static_cast<int>(static_cast<long long>(R) * (t + 1) / threads);
+      std::vector<double>& w = work_[static_cast<std::size_t>(t)];
+      w.resize(17 * slab + static_cast<std::size_t>(nc));
+      double* const pos = w.data();           // 5 slabs: rings r, by (r - a0 + 2) % 5
+      double* const pa = pos + 5 * slab;      // 2 slabs: axial pulls of ring r, by (r - a0 + 1) % 2
+      double* const ga = pa + 2 * slab;       // 3 slabs: axial bend terms of ring r, by (r - a0 + 1) % 3
+      double* const pr = ga + 3 * slab;       // ring pulls of the ring being summed
+      double* const gr = pr + slab;           // ring bend terms of it
+      double* const sum = gr + slab;          // its points' S
+      double* const dx = sum + slab;          // differences
+      double* const prev = dx + slab;         // a ring's positions one point back
+      double* const next = prev + slab;       // and one on
+      double* const scratch = next + slab;    // (D + 1) nc: the links' and bends' constants
+      auto P = [&](int r) { return pos + static_cast<std::size_t>((r - a0 + 2) % 5) * slab; };
+      auto PA = [&](int r) { return pa + static_cast<std::size_t>((r - a0 + 1) % 2) * slab; };
+      auto GA = [&](int r) { return ga + static_cast<std::size_t>((r - a0 + 1) % 3) * slab; };
+      auto wrap = [&](int r) { return (r % R + R) % R; };
+      auto load = [&](int r) {  // ring r's positions, by component
+        double* p = P(r);
+        const double* x = X + static_cast<std::size_t>(D) * static_cast<std::size_t>(wrap(r) * nc);
+        for (int c = 0; c < nc; ++c)
+          for (int d = 0; d < D; ++d) p[d * nc + c] = x[D * c + d];
+      };
+      bool zero = false;
+      auto pulls = [&](const Link* first, double* out) { zero = zero || tube_pulls<D>(first, dx, nc, scratch, out) == 0.0; };
+      auto ring_pulls = [&](int r, double* out) {
+        const double* p = P(r);
+        for (int d = 0; d < D; ++d) {
+          for (int c = 0; c + 1 < nc; ++c) dx[d * nc + c] = p[d * nc + c + 1] - p[d * nc + c];
+          dx[d * nc + nc - 1] = p[d * nc] - p[d * nc + nc - 1];
+        }
+        pulls(links + 2 * static_cast<std::size_t>(wrap(r) * nc), out);
+      };
+      auto axial_pulls = [&](int r, double* out) {
+        const double *p = P(r), *q = P(r + 1);
+        for (int i = 0; i < D * nc; ++i) dx[i] = q[i] - p[i];
+        pulls(links + 2 * static_cast<std::size_t>(wrap(r) * nc) + 1, out);
+      };
+      // The terms of the bends centred on ring r.
+      auto bend_terms = [&](const double* pi, const double* pj, const double* pk, std::size_t b0, double* out) {
+        tube_bend_terms<D>(bends + b0, rest + D * b0, pi, pj, pk, nc, scratch, out);
+      };
+      auto axial_bends = [&](int r, double* out) {
+        bend_terms(P(r - 1), P(r), P(r + 1), 2 * static_cast<std::size_t>(wrap(r) * nc) + 1, out);
+      };
+      auto ring_bends = [&](int r, double* out) {
+        const double* p = P(r);
+        for (int d = 0; d < D; ++d) {
+          const double* q = p + d * nc;
+          std::copy(q, q + nc - 1, prev + d * nc + 1);
+          prev[d * nc] = q[nc - 1];
+          std::copy(q + 1, q + nc, next + d * nc);
+          next[d * nc + nc - 1] = q[0];
+        }
+        bend_terms(prev, p, next, 2 * static_cast<std::size_t>(wrap(r) * nc), out);
+      };
+
+      for (int r = a0 - 2; r <= a0 + 1; ++r) load(r);
+      axial_pulls(a0 - 1, PA(a0 - 1));
+      if (with_bends) {
+        axial_bends(a0 - 1, GA(a0 - 1));
+        axial_bends(a0, GA(a0));
+      }
+      for (int a = a0; a < a1; ++a) {
+        load(a + 2);
+        axial_pulls(a, PA(a));
+        ring_pulls(a, pr);
+        if (with_bends) {
+          axial_bends(a + 1, GA(a + 1));
+          ring_bends(a, gr);
+        }
+        const double *pam = PA(a - 1), *pa0 = PA(a), *gam = GA(a - 1), *ga0 = GA(a), *gap = GA(a + 1);
+        // The common order (Tube::lo, hi), by vectors.
+        const int lo = tube_.lo[static_cast<std::size_t>(a)], hi = tube_.hi[static_cast<std::size_t>(a)];
+        for (int d = 0; d < D; ++d) {
+          const int o = d * nc;
+          if (with_bends) {
+#pragma omp simd
+            for (int c = lo; c < hi; ++c) {
+              double S = 0.0 - pam[o + c];
+              S = S - pr[o + c - 1];
+              S = S + pr[o + c];
+              S = S + pa0[o + c];
+              S = S - gam[o + c];
+              S = S - gr[o + c - 1];
+              S = S + 2.0 * gr[o + c];
+              S = S + 2.0 * ga0[o + c];
+              S = S - gr[o + c + 1];
+              sum[o + c] = S - gap[o + c];
+            }
+          } else {
+#pragma omp simd
+            for (int c = lo; c < hi; ++c) {
+              double S = 0.0 - pam[o + c];
+              S = S - pr[o + c - 1];
+              S = S + pr[o + c];
+              sum[o + c] = S + pa0[o + c];
+            }
+          }
+        }
+        // The others by their listed terms.
+        for (int li = tube_.first[static_cast<std::size_t>(a)]; li < tube_.first[static_cast<std::size_t>(a) + 1]; ++li) {
+          const Listed& l = tube_.listed[static_cast<std::size_t>(li)];
+          for (int d = 0; d < D; ++d) {
+            double S = 0.0;
+            for (int q = 0; q < l.count; ++q) {
+              const Term& tm = l.terms[static_cast<std::size_t>(q)];
+              const double* src = tm.kind == ring_link    ? pr
+                                  : tm.kind == ring_bend  ? gr
+                                  : tm.kind == axial_link ? PA(a + tm.ring)
+                                                          : GA(a + tm.ring);
+              const double v = src[d * nc + tm.c];
+              S = tm.role == add ? S + v : tm.role == subtract ? S - v : S + 2.0 * v;
+            }
+            sum[d * nc + l.c] = S;
+          }
+        }
+        // F = (0 + c_t (Z - X)) + S / dA, as finish_points.
+        const std::size_t base = static_cast<std::size_t>(a) * static_cast<std::size_t>(nc);
+        const double *xa = X + D * base, *za = Z + D * base, *ta = tether + base, *aa = dA + base;
+        double* const fa = f + D * base;
+#pragma omp simd
+        for (int c = 0; c < nc; ++c)
+          for (int d = 0; d < D; ++d)
+            fa[D * c + d] = (0.0 + (za[D * c + d] - xa[D * c + d]) * ta[c]) + sum[d * nc + c] / aa[c];
+      }
+      zero_length = zero_length || zero;
+    }
+  }
+  return !zero_length;
+}
+
+template <int D>
+void StructureForces<D>::compute_any(const Structure<D>& s, double* const f) {
+  const Link* links = s.links.data();
+  const Bend* bends = s.bends.data();
+  const double* X = s.position.data();
+  const double* Z = s.target.data();
+  const double* tether = s.tether.data();
+  const double* rest = s.bend_rest.data();
+  const double* dA = s.measure.data();
   const bool parallel = static_cast<std::size_t>(points_) >= kParallelMarkers && omp_get_max_threads() > 1;
   const int threads = parallel ? omp_get_max_threads() : 1;
   const std::vector<Share>& all = shares(s, threads);
@@ -90,15 +401,12 @@ void StructureForces<D>::compute(const Structure<D>& s, Points<D>& F) {
       const Share& sh = whole ? shares(s, 1)[0] : all[static_cast<std::size_t>(t)];
       const int p0 = sh.p0, p1 = sh.p1;
       auto mine = [&](std::ptrdiff_t point) { return point >= p0 && point < p1; };
-      for (int k = p0; k < p1; ++k)
-        for (int d = 0; d < D; ++d) f[D * k + d] = 0.0 + (Z[D * k + d] - X[D * k + d]) * tether[k];
+      // f holds S, the gradient sums, until finish_points.
+      for (int k = D * p0; k < D * p1; ++k) f[k] = 0.0;
 
-      // Per link (bend) of a chunk: dX (the bend's excess), dA_i, dA_j (dA_k), then its terms.
-      double in[(D + 3) * kChunk], term[3 * D * kChunk];
+      // Per link (bend) of a chunk: dX (the bend's excess), then its pull (g).
+      double in[(D + 1) * kChunk], term[D * kChunk];
       double* const dx = in;
-      double* const ai = in + D * kChunk;
-      double* const aj = ai + kChunk;
-      double* const ak = aj + kChunk;
       for (const Run& run : sh.links) {
         for (std::size_t l0 = run.begin; l0 < run.end; l0 += kChunk) {
           const std::size_t n = std::min(kChunk, run.end - l0);
@@ -108,31 +416,26 @@ void StructureForces<D>::compute(const Structure<D>& s, Points<D>& F) {
           for (std::size_t l = 0; l < n; ++l) {
             const std::ptrdiff_t i = chunk[l].i, j = chunk[l].j;
             for (int d = 0; d < D; ++d) dx[d * kChunk + l] = X[D * j + d] - X[D * i + d];
-            ai[l] = dA[i];
-            aj[l] = dA[j];
           }
+          double* const len_of = in + D * kChunk;
 #pragma omp simd
           for (std::size_t l = 0; l < n; ++l) {
             double sq = dx[l] * dx[l] + dx[kChunk + l] * dx[kChunk + l];
-            if constexpr (D == 3) sq = std::fma(dx[2 * kChunk + l], dx[2 * kChunk + l], sq);
+            if constexpr (D == 3) sq = sq + dx[2 * kChunk + l] * dx[2 * kChunk + l];
             const double len = std::sqrt(sq);
             const double safe = len == 0.0 ? 1.0 : len;  // keeps a skipped lane finite
-            const double tension = (safe / chunk[l].rest - 1.0) * chunk[l].stiffness;
+            const double tension = chunk[l].stiffness * (safe / chunk[l].rest - 1.0);
             const double per_length = tension / safe;
-            for (int d = 0; d < D; ++d) {
-              const double pull = per_length * dx[d * kChunk + l];
-              term[d * kChunk + l] = pull / ai[l];
-              term[(D + d) * kChunk + l] = pull / aj[l];
-            }
-            in[l] = len;  // dx's first row is read no more
+            for (int d = 0; d < D; ++d) term[d * kChunk + l] = per_length * dx[d * kChunk + l];
+            len_of[l] = len;
           }
           for (std::size_t l = 0; l < n; ++l) {
-            if (in[l] == 0.0) continue;  // a zero length: the plain loop skips the link
+            if (len_of[l] == 0.0) continue;  // a zero length: the plain loop skips the link
             const std::ptrdiff_t i = chunk[l].i, j = chunk[l].j;
             if (mine(i))
               for (int d = 0; d < D; ++d) f[D * i + d] += term[d * kChunk + l];
             if (mine(j))
-              for (int d = 0; d < D; ++d) f[D * j + d] -= term[(D + d) * kChunk + l];
+              for (int d = 0; d < D; ++d) f[D * j + d] -= term[d * kChunk + l];
           }
         }
       }
@@ -144,31 +447,20 @@ void StructureForces<D>::compute(const Structure<D>& s, Points<D>& F) {
             const std::ptrdiff_t i = chunk[b].i, j = chunk[b].j, k = chunk[b].k;
             const double* r = rest + D * (b0 + b);
             for (int d = 0; d < D; ++d)
-              dx[d * kChunk + b] = std::fma(-2.0, X[D * j + d], X[D * i + d]) + X[D * k + d] - r[d];
-            ai[b] = dA[i];
-            aj[b] = dA[j];
-            ak[b] = dA[k];
-          }
-#pragma omp simd
-          for (std::size_t b = 0; b < n; ++b) {
-            for (int d = 0; d < D; ++d) {
-              const double g = dx[d * kChunk + b] * chunk[b].stiffness;
-              term[d * kChunk + b] = g / ai[b];
-              term[(D + d) * kChunk + b] = (g + g) / aj[b];
-              term[(2 * D + d) * kChunk + b] = g / ak[b];
-            }
+              term[d * kChunk + b] = chunk[b].stiffness * (X[D * i + d] - 2.0 * X[D * j + d] + X[D * k + d] - r[d]);
           }
           for (std::size_t b = 0; b < n; ++b) {
             const std::ptrdiff_t i = chunk[b].i, j = chunk[b].j, k = chunk[b].k;
             if (mine(i))
               for (int d = 0; d < D; ++d) f[D * i + d] -= term[d * kChunk + b];
             if (mine(j))
-              for (int d = 0; d < D; ++d) f[D * j + d] += term[(D + d) * kChunk + b];
+              for (int d = 0; d < D; ++d) f[D * j + d] += 2.0 * term[d * kChunk + b];
             if (mine(k))
-              for (int d = 0; d < D; ++d) f[D * k + d] -= term[(2 * D + d) * kChunk + b];
+              for (int d = 0; d < D; ++d) f[D * k + d] -= term[d * kChunk + b];
           }
         }
       }
+      finish_points<D>(X, Z, tether, dA, f, p0, p1);
     }
   }
 }

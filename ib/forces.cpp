@@ -7,40 +7,68 @@ void add_tether_force(const Structure<D>& s, Points<D>& F) {
   F.array() += (s.target - s.position).array().rowwise() * s.tether.transpose().array();
 }
 
+namespace {
+/// S += -dE_stretch/dX: each link's pull T tau to its first point, minus it
+/// to its second. Serial over links, in link order.
 template <int D>
-void add_stretch_force(const Structure<D>& s, Points<D>& F) {
-  // Serial over links: each link adds to two points, in a fixed order.
+void add_stretch_gradient(const Structure<D>& s, Points<D>& S) {
   for (const Link& l : s.links) {
     const Eigen::Matrix<double, D, 1> dx = s.position.col(l.j) - s.position.col(l.i);
     const double len = dx.norm();
     if (len == 0.0) continue;
     const double tension = l.stiffness * (len / l.rest - 1.0);
     const Eigen::Matrix<double, D, 1> pull = tension / len * dx;  // T tau
-    F.col(l.i) += pull / s.measure(l.i);
-    F.col(l.j) -= pull / s.measure(l.j);
+    S.col(l.i) += pull;
+    S.col(l.j) -= pull;
   }
+}
+
+/// S += -dE_bend/dX: dE/dX_i = dE/dX_k = g, dE/dX_j = -2 g, with g = c (the
+/// second-difference excess). In bend order.
+template <int D>
+void add_bend_gradient(const Structure<D>& s, Points<D>& S) {
+  for (std::size_t b = 0; b < s.bends.size(); ++b) {
+    const Bend& n = s.bends[b];
+    const Eigen::Matrix<double, D, 1> g =
+        n.stiffness * (s.position.col(n.i) - 2.0 * s.position.col(n.j) + s.position.col(n.k) -
+                       s.bend_rest.col(static_cast<Eigen::Index>(b)));
+    S.col(n.i) -= g;
+    S.col(n.j) += 2.0 * g;
+    S.col(n.k) -= g;
+  }
+}
+
+/// F += S / dA, point by point.
+template <int D>
+void add_per_measure(const Structure<D>& s, const Points<D>& S, Points<D>& F) {
+  F.array() += S.array().rowwise() / s.measure.transpose().array();
+}
+}  // namespace
+
+template <int D>
+void add_stretch_force(const Structure<D>& s, Points<D>& F) {
+  Points<D> S = Points<D>::Zero(D, s.size());
+  add_stretch_gradient(s, S);
+  add_per_measure(s, S, F);
 }
 
 template <int D>
 void add_bend_force(const Structure<D>& s, Points<D>& F) {
-  for (std::size_t b = 0; b < s.bends.size(); ++b) {
-    const Bend& n = s.bends[b];
-    // dE/dX_i = dE/dX_k = c D, dE/dX_j = -2 c D, with D the second-difference excess.
-    const Eigen::Matrix<double, D, 1> g =
-        n.stiffness * (s.position.col(n.i) - 2.0 * s.position.col(n.j) + s.position.col(n.k) -
-                       s.bend_rest.col(static_cast<Eigen::Index>(b)));
-    F.col(n.i) -= g / s.measure(n.i);
-    F.col(n.j) += 2.0 * g / s.measure(n.j);
-    F.col(n.k) -= g / s.measure(n.k);
-  }
+  Points<D> S = Points<D>::Zero(D, s.size());
+  add_bend_gradient(s, S);
+  add_per_measure(s, S, F);
 }
 
 template <int D>
 void compute_forces(const Structure<D>& s, Points<D>& F) {
+  // The gradient of the stretching and bending energies summed first, then
+  // divided by the point's measure once (not once per link and bend).
   F.setZero(D, s.size());
   add_tether_force(s, F);
-  add_stretch_force(s, F);
-  if (!s.bends.empty()) add_bend_force(s, F);
+  Points<D> S = Points<D>::Zero(D, s.size());
+  add_stretch_gradient(s, S);
+  if (!s.bends.empty()) add_bend_gradient(s, S);
+  add_per_measure(s, S, F);
 }
 
 template <int D>

@@ -5,6 +5,8 @@
 // Discretely, each link carries E_l = 1/2 c_s L0 (|dX| / L0 - 1)^2 and the
 // force on point k is -(1 / dA_k) dE/dX_k, so F_k dA_k sums to the exact
 // gradient of the discrete energy (tested against finite differences).
+#include <array>
+#include <cstdint>
 #include <vector>
 
 #include "geometry/structure.hpp"
@@ -20,27 +22,41 @@ void add_stretch_force(const Structure<D>& s, Points<D>& F);
 /// F += -(1/dA) dE_bend/dX, E_bend = sum_bends 1/2 (c_b/ds^3) |D2 X - D2 X0|^2.
 template <int D>
 void add_bend_force(const Structure<D>& s, Points<D>& F);
-/// F = tether + stretch + bend, resized to the structure. The plain loops,
-/// one link (bend) at a time: the oracle of StructureForces.
+/// F = c_t (Z - X) + S / dA, resized to the structure, with S = -dE/dX the
+/// stretching and then the bending gradient, summed point by point in link
+/// (bend) order and divided by the point's measure once. The plain loops, one
+/// link (bend) at a time: the oracle of StructureForces.
 template <int D>
 void compute_forces(const Structure<D>& s, Points<D>& F);
 
 /// compute_forces' F, bit for bit, made for the steps: in parallel (for
 /// structures of at least kParallelMarkers points), with the square roots
-/// and divisions (the plain loops' cost) one link (bend) per SIMD lane.
-/// Each thread owns a contiguous range of points and makes their forces
-/// alone: the tether force, then the links that touch its points in link
-/// order, then the bends in bend order, as the plain loops add them, so that
-/// every point's sum rounds as before. A link or bend whose points two
-/// threads own is computed by both, the same way. The links and bends that
-/// touch each thread's points are listed once per thread count: the
-/// structure's links and bends must not change after construction (checked
-/// by their counts).
+/// and divisions (the plain loops' cost) one link or point per SIMD lane.
+///
+/// Two ways, both summing each point's terms in the plain loops' order:
+/// - A tube mesh (loop3d: rings of the same number of points, link 2k from
+///   point k to the next of its ring and 2k+1 to the same point of the next
+///   ring, periodic both ways; no bends, or bend 2k (2k+1) centred at k along
+///   the ring (the axis)) is recognised at construction. Each thread takes
+///   whole rings; per ring, the pulls and bend terms of the ring's links and
+///   bends are made by vectors over the ring, and the points whose terms
+///   come in the common order (all but a few at the ring's ends and on the
+///   first and last rings) are summed by vectors too; the others by their
+///   listed terms, one at a time.
+/// - Any other structure: each thread owns a contiguous range of points and
+///   makes their sums alone: the links that touch its points in link order,
+///   then the bends in bend order. A link or bend whose points two threads
+///   own is computed by both, the same way. The links and bends that touch
+///   each thread's points are listed once per thread count.
+/// The structure's links and bends must not change after construction
+/// (checked by their counts).
 template <int D>
 class StructureForces {
  public:
   explicit StructureForces(const Structure<D>& s);
   void compute(const Structure<D>& s, Points<D>& F);
+  /// Whether the structure was recognised as a tube mesh.
+  [[nodiscard]] bool tube() const { return tube_.rings > 0; }
 
  private:
   /// Links (bends) [begin, end).
@@ -54,10 +70,41 @@ class StructureForces {
     int p0 = 0, p1 = 0;
     std::vector<Run> links, bends;
   };
+  /// One term of a tube point's sum: the pull of a ring or axial link, or
+  /// the term g of a ring or axial bend, owned by point (a + ring, c) of
+  /// the point's ring a; added, subtracted, or added twice (a bend's middle).
+  enum Kind : std::uint8_t { ring_link, axial_link, ring_bend, axial_bend };
+  enum Role : std::uint8_t { add, subtract, add_twice };
+  struct Term {
+    Kind kind;
+    Role role;
+    std::int8_t ring;
+    int c;
+    bool operator==(const Term&) const = default;
+  };
+  /// A point summed by its listed terms, in order.
+  struct Listed {
+    int c = 0, count = 0;
+    std::array<Term, 10> terms{};
+  };
+  struct Tube {
+    int rings = 0, ring = 0;  // rings of `ring` points; rings = 0: not a tube
+    bool bends = false;
+    std::vector<int> lo, hi;     // per ring: its points [lo, hi) are summed by vectors
+    std::vector<int> first;      // per ring: its other points are listed_[first[a], first[a + 1])
+    std::vector<Listed> listed;
+  };
+  void recognise_tube(const Structure<D>& s);
+  /// The tube's F; false (F incomplete) where a link has zero length, which
+  /// the plain loops skip.
+  bool compute_tube(const Structure<D>& s, double* f);
+  void compute_any(const Structure<D>& s, double* f);
   const std::vector<Share>& shares(const Structure<D>& s, int threads);
   int points_ = 0;
   std::size_t links_ = 0, bends_ = 0;
   std::vector<std::vector<Share>> shares_;  // [threads]: one share per thread, made on first use
+  Tube tube_;
+  std::vector<std::vector<double>> work_;   // per thread: the tube's ring buffers
 };
 
 extern template class StructureForces<2>;

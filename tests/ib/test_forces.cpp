@@ -196,12 +196,73 @@ void check_kernels_match_reference(Structure<D> s, unsigned seed) {
 }
 }  // namespace
 
+namespace {
+/// A tube mesh as build_loop3d makes one (rings of nc points around a
+/// circle of rings; link 2k along the ring, 2k+1 along the axis; bend 2k
+/// (2k+1) centred at k along the ring (axis)), with varied constants.
+Structure<3> tube_mesh(int rings, int nc, bool bends) {
+  Structure<3> s;
+  const int n = rings * nc;
+  const double pi = std::numbers::pi;
+  s.position.resize(3, n);
+  for (int a = 0; a < rings; ++a)
+    for (int c = 0; c < nc; ++c) {
+      const double th = 2 * pi * a / rings, phi = 2 * pi * c / nc, r = 3.0 + 0.7 * std::cos(phi);
+      s.position.col(a * nc + c) << r * std::cos(th), r * std::sin(th), 0.7 * std::sin(phi);
+    }
+  s.target = s.position;
+  s.tether = Eigen::VectorXd::LinSpaced(n, 300.0, 900.0);
+  s.measure = Eigen::VectorXd::LinSpaced(n, 0.2, 0.4);
+  auto id = [&](int a, int c) { return ((a + rings) % rings) * nc + (c + nc) % nc; };
+  for (int k = 0; k < n; ++k) {
+    const int a = k / nc, c = k % nc;
+    for (int j : {id(a, c + 1), id(a + 1, c)})
+      s.links.push_back({k, j, (s.position.col(j) - s.position.col(k)).norm(), 100.0 + k % 7});
+  }
+  if (bends) {
+    for (int k = 0; k < n; ++k) {
+      const int a = k / nc, c = k % nc;
+      s.add_bend(id(a, c - 1), k, id(a, c + 1), 0.2 + 0.01 * (k % 5));
+      s.add_bend(id(a - 1, c), k, id(a + 1, c), 0.3);
+    }
+    s.shrink_bends();
+  }
+  return s;
+}
+}  // namespace
+
 TEST(ForceKernels, StructureForcesGiveThePlainLoopsBitsOnBothModelsAtAnyThreadCount) {
   // loop3d has more than kParallelMarkers points: its sums are made on all threads.
   check_kernels_match_reference(build_tank2d(Tank2DParams{}).structure, 11);
   check_kernels_match_reference(build_loop3d(Loop3DParams{}).structure, 12);
   check_kernels_match_reference(random_fiber<2>(true), 13);
   check_kernels_match_reference(random_fiber<3>(false), 14);
+  // Tubes small enough that most points are listed (the ends of the rings,
+  // the first and last ring), one ring per thread, and none in the common order.
+  for (auto [rings, nc] : {std::pair{3, 3}, std::pair{4, 5}, std::pair{7, 12}}) {
+    check_kernels_match_reference(tube_mesh(rings, nc, true), 15);
+    check_kernels_match_reference(tube_mesh(rings, nc, false), 16);
+  }
+}
+
+TEST(ForceKernels, TubeMeshesAreRecognisedAndNothingElseAtAnyThreadCount) {
+  // The way a structure is summed: the loop by rings, the tank's fibers by points.
+  EXPECT_TRUE(StructureForces<3>(build_loop3d(Loop3DParams{}).structure).tube());
+  EXPECT_TRUE(StructureForces<3>(tube_mesh(5, 8, false)).tube());
+  EXPECT_FALSE(StructureForces<2>(build_tank2d(Tank2DParams{}).structure).tube());
+  EXPECT_FALSE(StructureForces<3>(random_fiber<3>(true)).tube());
+  // One link turned round, or two swapped, or one bend moved: not a tube,
+  // and the other way gives the plain loops' bits.
+  Structure<3> turned = tube_mesh(5, 8, true);
+  std::swap(turned.links[17].i, turned.links[17].j);
+  Structure<3> swapped = tube_mesh(5, 8, true);
+  std::swap(swapped.links[20], swapped.links[21]);
+  Structure<3> moved = tube_mesh(5, 8, true);
+  moved.bends[9].k = moved.bends[9].i;
+  for (const Structure<3>* s : {&turned, &swapped, &moved}) {
+    EXPECT_FALSE(StructureForces<3>(*s).tube());
+    check_kernels_match_reference(*s, 17);
+  }
 }
 
 TEST(ForceKernels, AZeroLengthLinkAddsNothing) {
@@ -217,6 +278,18 @@ TEST(ForceKernels, AZeroLengthLinkAddsNothing) {
     EXPECT_TRUE(same_bits(fast, reference));
     EXPECT_TRUE(std::isfinite(fast.sum()));
   }
+  // The same in a tube, whose vectors make the zero link's lane: the call is
+  // made the other way.
+  Structure<3> t = tube_mesh(6, 8, true);
+  t.position.col(20) = t.position.col(21);
+  t.target = t.position;
+  StructureForces<3> forces(t);
+  ASSERT_TRUE(forces.tube());
+  Points<3> fast, reference;
+  compute_forces(t, reference);
+  forces.compute(t, fast);
+  EXPECT_TRUE(same_bits(fast, reference));
+  EXPECT_TRUE(std::isfinite(fast.sum()));
 }
 
 TEST(ForceKernels, AChangedStructureIsRefused) {

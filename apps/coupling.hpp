@@ -161,16 +161,32 @@ class LbmCoupling {
   void interpolate_velocity() {
     // The post-streaming Guo velocity (m + F/2)/rho of the last step.
     interpolate(stencils_, fluid_.velocity_where_needed(), velocity_);
-    velocity_ *= units_.velocity_to_physical(1.0);
   }
-  void move_markers() { s_.position += units_.dt() * velocity_; }
+  /// U in physical units, and X += dt U: one pass, on all threads for a
+  /// large structure (the same products and sums as the two Eigen lines
+  /// `U *= scale; X += dt * U` make, value by value).
+  void move_markers() {
+    const double scale = units_.velocity_to_physical(1.0), dt = units_.dt();
+    double* const u = velocity_.data();
+    double* const x = s_.position.data();
+    const long n = static_cast<long>(velocity_.size());
+#pragma omp parallel for schedule(static) if (static_cast<std::size_t>(s_.size()) >= kParallelMarkers)
+    for (long i = 0; i < n; ++i) {
+      u[i] = u[i] * scale;
+      x[i] = x[i] + dt * u[i];
+    }
+  }
   void compute_forces() {
     if (drive_) drive_(time() + units_.dt(), s_.target);
     forces_.compute(s_, force_);
   }
   void spread_forces() {
     auto& f = fluid_.force();  // zero: cleared on the last step's stencils, never set elsewhere
-    force_ *= units_.force_density_to_lattice(1.0);
+    const double scale = units_.force_density_to_lattice(1.0);
+    double* const fk = force_.data();
+    const long n = static_cast<long>(force_.size());
+#pragma omp parallel for schedule(static) if (static_cast<std::size_t>(s_.size()) >= kParallelMarkers)
+    for (long i = 0; i < n; ++i) fk[i] = fk[i] * scale;
     // The spreading marks its nodes: the next step's interpolation reads the same ones.
     needed_ = always_needed_;
     spread(stencils_, force_, s_.measure, f, needed_.data());

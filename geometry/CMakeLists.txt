@@ -3,4 +3,4 @@
 # drive and the measurement sections. Depends on nothing numerical.
 add_library(vpump_geometry structure.cpp tank2d.cpp loop3d.cpp)
 add_library(vpump::geometry ALIAS vpump_geometry)
-target_link_libraries(vpump_geometry PUBLIC vpump::core Eigen3::Eigen PRIVATE fmt::fmt vpump_warnings)
+target_link_libraries(vpump_geometry PUBLIC vpump::core Eigen3::Eigen PRIVATE OpenMP::OpenMP_CXX fmt::fmt vpump_warnings)

@@ -5,6 +5,7 @@
 #include <cmath>
 #include <fmt/format.h>
 #include <numbers>
+#include <vector>
 
 #include <Eigen/Geometry>
 
@@ -95,15 +96,19 @@ void LoopPump::update_targets(double t, Points<3>& target) const {
 double Loop3D::volume(const Points<3>& X) const {
   // V = 1/6 sum over outward triangles of p0 . (p1 x p2). Per quad
   // (a, c) (a, c+1) (a+1, c+1) (a+1, c): the triangles 00-01-11 and 00-11-10.
+  // The quads' terms on all threads, their sum in quad order on one.
   const int na = rings, nc = ring_points;
-  double v = 0.0;
+  std::vector<double> term(static_cast<std::size_t>(na) * static_cast<std::size_t>(nc));
+#pragma omp parallel for schedule(static) if (na * nc >= 16384)
   for (int a = 0; a < na; ++a)
     for (int c = 0; c < nc; ++c) {
       const int a1 = (a + 1) % na, c1 = (c + 1) % nc;
       const Eigen::Vector3d p00 = X.col(a * nc + c), p01 = X.col(a * nc + c1), p11 = X.col(a1 * nc + c1),
                             p10 = X.col(a1 * nc + c);
-      v += p00.dot(p01.cross(p11)) + p00.dot(p11.cross(p10));
+      term[static_cast<std::size_t>(a * nc + c)] = p00.dot(p01.cross(p11)) + p00.dot(p11.cross(p10));
     }
+  double v = 0.0;
+  for (const double t : term) v += t;
   return v / 6.0;
 }
 

@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 #include <numbers>
+#include <vector>
 
 namespace vpump {
 
@@ -93,15 +94,22 @@ DiskSample measure_disk(const Loop3D& model, const Points<3>& X, const Grid<3>& 
   const int nr = std::max(4, static_cast<int>(std::ceil(radius / step)));
   const int nt = std::max(8, static_cast<int>(std::ceil(2 * std::numbers::pi * radius / step)));
   const double w = s.area / (static_cast<double>(nr) * nt);
-  double q = 0.0, p = 0.0;
+  // The samples on all threads, their sums in sample order on one.
+  std::vector<double> uq(static_cast<std::size_t>(nr) * static_cast<std::size_t>(nt)), up(uq.size());
+#pragma omp parallel for schedule(static) if (nr * nt >= 512)
   for (int a = 0; a < nr; ++a) {
     const double r = radius * std::sqrt((a + 0.5) / nr);
     for (int b = 0; b < nt; ++b) {
       const double th = 2 * std::numbers::pi * (b + 0.5) / nt;
       const Eigen::Vector3d x(cx + r * std::cos(th), model.section.y, cz + r * std::sin(th));
-      q += tricubic(g, u_y, x, layout.flux_offset);
-      p += tricubic(g, pressure, x, layout.pressure_offset);
+      uq[static_cast<std::size_t>(a * nt + b)] = tricubic(g, u_y, x, layout.flux_offset);
+      up[static_cast<std::size_t>(a * nt + b)] = tricubic(g, pressure, x, layout.pressure_offset);
     }
+  }
+  double q = 0.0, p = 0.0;
+  for (std::size_t i = 0; i < uq.size(); ++i) {
+    q += uq[i];
+    p += up[i];
   }
   q *= w;
   p /= static_cast<double>(nr) * nt;

@@ -6,6 +6,7 @@
 #include <cstdio>
 #include <numbers>
 #include <map>
+#include <omp.h>
 #include <set>
 #include <tuple>
 
@@ -172,4 +173,22 @@ TEST(Loop3D, VolumeConvergesToTheAnalyticLoopVolume) {
     shifted.colwise() += Eigen::Vector3d(3.0, -7.0, 11.0);
     EXPECT_NEAR(m.volume(shifted), v, 1e-10 * v);
   }
+}
+
+TEST(Loop3D, VolumeIsTheSameAtAnyThreadCount) {
+  // The quads' terms are made on all threads and summed in quad order on one:
+  // the volume's bits do not depend on the thread count.
+  const Loop3D m = build_loop3d(Loop3DParams{});
+  ASSERT_GE(m.structure.size(), 16384);  // above the size from which the terms are made in parallel
+  Points<3> X = m.structure.position;
+  for (int k = 0; k < X.cols(); ++k) X(2, k) += 0.01 * std::sin(0.37 * k);
+  const int before = omp_get_max_threads();
+  omp_set_num_threads(1);
+  const double one = m.volume(X);
+  for (int threads : {2, 3}) {
+    omp_set_num_threads(threads);
+    EXPECT_EQ(m.volume(X), one) << threads << " threads";
+  }
+  omp_set_num_threads(before);
+  EXPECT_NEAR(one, m.volume(m.structure.position), 1e-3 * one);  // and it is the loop's volume, moved a little
 }

@@ -6,6 +6,7 @@
 #include <cmath>
 #include <cstdio>
 #include <numbers>
+#include <omp.h>
 
 #include "ib/section.hpp"
 
@@ -75,4 +76,23 @@ TEST(Disk, SmoothProfileConverges) {
     if (previous > 0) EXPECT_GT(std::log2(previous / err), 1.8) << previous << " " << err;
     previous = err;
   }
+}
+
+TEST(Disk, SamplesAreTheSameAtAnyThreadCount) {
+  // The disk's samples are taken on all threads and summed in sample order on
+  // one: the flux and the pressure do not depend on the thread count.
+  const Loop3D m = build_loop3d(Loop3DParams{});
+  auto u = sample(m.grid, [](const Eigen::Vector3d& x) { return std::sin(3.0 * x.x()) * std::cos(2.0 * x.z()) + x.y(); });
+  auto p = sample(m.grid, [](const Eigen::Vector3d& x) { return std::cos(x.x() + x.y() * x.z()); });
+  const int before = omp_get_max_threads();
+  omp_set_num_threads(1);
+  const DiskSample one = measure_disk(m, m.structure.position, m.grid, u.component(0), p.component(0));
+  for (int threads : {2, 3}) {
+    omp_set_num_threads(threads);
+    const DiskSample s = measure_disk(m, m.structure.position, m.grid, u.component(0), p.component(0));
+    EXPECT_EQ(s.flux, one.flux) << threads << " threads";
+    EXPECT_EQ(s.pressure, one.pressure) << threads << " threads";
+  }
+  omp_set_num_threads(before);
+  EXPECT_NE(one.flux, 0.0);
 }

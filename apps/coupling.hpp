@@ -227,8 +227,7 @@ class SpectralCoupling {
     const double dt = fluid_.dt();
     const auto t0 = detail::Clock::now();
     interpolate_velocity(fluid_.velocity());
-    start_ = s_.position;
-    move_markers(0.5 * dt);
+    keep_and_move(0.5 * dt);
     const double t_half = time() + 0.5 * dt;
     tuner_.enable(detail::overlap_possible(s_));
     detail::concurrently(
@@ -244,7 +243,7 @@ class SpectralCoupling {
     ib_seconds_ += detail::since(t1);
     fluid_.full_step(force_field_);
     const auto t2 = detail::Clock::now();
-    s_.position = start_ + dt * velocity_;
+    move_from_start(dt);
     stencils_.update(kernel_, fluid_.grid(), s_.position);
     ib_seconds_ += detail::since(t2);
     ++steps_;
@@ -266,13 +265,39 @@ class SpectralCoupling {
 
  private:
   void interpolate_velocity(const VectorField<D>& u) { interpolate(stencils_, u, velocity_); }
-  void move_markers(double dt) { s_.position += dt * velocity_; }
+  /// start_ = X, then X += dt U, in one pass on all threads for a large
+  /// structure (value by value as the Eigen lines `start_ = X; X += dt * U`).
+  void keep_and_move(double dt) {
+    start_.resize(D, s_.size());
+    const double* const u = velocity_.data();
+    double* const x = s_.position.data();
+    double* const x0 = start_.data();
+    const long n = static_cast<long>(velocity_.size());
+#pragma omp parallel for schedule(static) if (static_cast<std::size_t>(s_.size()) >= kParallelMarkers)
+    for (long i = 0; i < n; ++i) {
+      x0[i] = x[i];
+      x[i] = x[i] + dt * u[i];
+    }
+  }
+  /// X = start_ + dt U (as `X = start_ + dt * U`), on all threads for a large structure.
+  void move_from_start(double dt) {
+    const double* const u = velocity_.data();
+    const double* const x0 = start_.data();
+    double* const x = s_.position.data();
+    const long n = static_cast<long>(velocity_.size());
+#pragma omp parallel for schedule(static) if (static_cast<std::size_t>(s_.size()) >= kParallelMarkers)
+    for (long i = 0; i < n; ++i) x[i] = x0[i] + dt * u[i];
+  }
   void compute_forces(double t) {
     if (drive_) drive_(t, s_.target);
     forces_.compute(s_, force_);
   }
   void spread_forces() {
-    force_field_.fill(0.0);
+    // Cleared on all threads (the whole allocation, pads included: 6 MB for loop3d).
+    double* const f = force_field_.component(0);
+    const long n = static_cast<long>(force_field_.size_in_doubles());
+#pragma omp parallel for schedule(static) if (n >= 65536)
+    for (long i = 0; i < n; ++i) f[i] = 0.0;
     spread(stencils_, force_, s_.measure, force_field_);
   }
 

@@ -272,7 +272,9 @@ bool StructureForces<D>::compute_tube(const Structure<D>& s, double* const f) {
           for (int d = 0; d < D; ++d) p[d * nc + c] = x[D * c + d];
       };
       bool zero = false;
-      auto pulls = [&](const Link* first, double* out) { zero = zero || tube_pulls<D>(first, dx, nc, scratch, out) == 0.0; };
+      auto pulls = [&](const Link* first, double* out) {
+        zero = zero || tube_pulls<D>(first, dx, nc, scratch, out) == 0.0;
+      };
       auto ring_pulls = [&](int r, double* out) {
         const double* p = P(r);
         for (int d = 0; d < D; ++d) {
@@ -349,8 +351,10 @@ bool StructureForces<D>::compute_tube(const Structure<D>& s, double* const f) {
           }
         }
         // The others by their listed terms.
-        for (int li = tube_.first[static_cast<std::size_t>(a)]; li < tube_.first[static_cast<std::size_t>(a) + 1]; ++li) {
-          const Listed& l = tube_.listed[static_cast<std::size_t>(li)];
+        const std::size_t l0 = static_cast<std::size_t>(tube_.first[static_cast<std::size_t>(a)]);
+        const std::size_t l1 = static_cast<std::size_t>(tube_.first[static_cast<std::size_t>(a) + 1]);
+        for (std::size_t li = l0; li < l1; ++li) {
+          const Listed& l = tube_.listed[li];
           for (int d = 0; d < D; ++d) {
             double S = 0.0;
             for (int q = 0; q < l.count; ++q) {

@@ -82,7 +82,8 @@ TEST(Disk, SamplesAreTheSameAtAnyThreadCount) {
   // The disk's samples are taken on all threads and summed in sample order on
   // one: the flux and the pressure do not depend on the thread count.
   const Loop3D m = build_loop3d(Loop3DParams{});
-  auto u = sample(m.grid, [](const Eigen::Vector3d& x) { return std::sin(3.0 * x.x()) * std::cos(2.0 * x.z()) + x.y(); });
+  auto u = sample(m.grid,
+                  [](const Eigen::Vector3d& x) { return std::sin(3.0 * x.x()) * std::cos(2.0 * x.z()) + x.y(); });
   auto p = sample(m.grid, [](const Eigen::Vector3d& x) { return std::cos(x.x() + x.y() * x.z()); });
   const int before = omp_get_max_threads();
   omp_set_num_threads(1);

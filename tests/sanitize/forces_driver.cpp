@@ -1,0 +1,69 @@
+// A light sanitizer check of the structure forces and the loop diagnostics,
+// for when the whole `asan` preset is too slow to build (lbm/fluid.cpp under
+// ASan: docs/reliability.md). Built and run by scripts/sanitize-forces:
+// StructureForces (the tube path and the general one) against compute_forces,
+// bit for bit, at 1-3 threads; a zero-length link in the tube; the loop volume
+// at 1-3 threads. Exit status: the number of failed comparisons.
+#include <omp.h>
+
+#include <cstdio>
+#include <cstring>
+#include <random>
+
+#include "geometry/loop3d.hpp"
+#include "geometry/tank2d.hpp"
+#include "ib/forces.hpp"
+
+using namespace vpump;
+
+namespace {
+template <int D>
+bool same(const Points<D>& a, const Points<D>& b) {
+  return a.size() == b.size() && std::memcmp(a.data(), b.data(), sizeof(double) * a.size()) == 0;
+}
+
+template <int D>
+int check(Structure<D> s, const char* name) {
+  std::mt19937 rng(5);
+  std::normal_distribution<double> normal(0.0, 1.0);
+  for (int k = 0; k < s.size(); ++k)
+    for (int d = 0; d < D; ++d) s.position(d, k) += 0.01 * normal(rng);
+  Points<D> reference;
+  compute_forces(s, reference);
+  StructureForces<D> forces(s);
+  int bad = 0;
+  for (int threads : {1, 2, 3}) {
+    omp_set_num_threads(threads);
+    Points<D> F;
+    forces.compute(s, F);
+    forces.compute(s, F);
+    bad += !same(F, reference);
+  }
+  std::printf("%s (%s): %d of 3 thread counts differ from the plain loops\n", name,
+              forces.tube() ? "a tube mesh" : "not a tube mesh", bad);
+  return bad;
+}
+}  // namespace
+
+int main() {
+  int bad = 0;
+  const Loop3D loop = build_loop3d(Loop3DParams{});
+  bad += check(loop.structure, "loop3d 32x128x64");
+  Loop3DParams coarse;
+  coarse.cells = {16, 64, 32};
+  bad += check(build_loop3d(coarse).structure, "loop3d 16x64x32");
+  bad += check(build_tank2d(Tank2DParams{}).structure, "tank2d");
+  Structure<3> zero = loop.structure;  // a zero-length link: the tube path falls back
+  zero.position.col(100) = zero.position.col(101);
+  zero.target = zero.position;
+  bad += check(zero, "loop3d, a zero-length link");
+  double volume[3];
+  for (int threads = 1; threads <= 3; ++threads) {
+    omp_set_num_threads(threads);
+    volume[threads - 1] = loop.volume(loop.structure.position);
+  }
+  const bool volume_same = volume[0] == volume[1] && volume[0] == volume[2];
+  std::printf("loop volume at 1-3 threads: %s\n", volume_same ? "the same bits" : "DIFFERENT");
+  bad += !volume_same;
+  return bad;
+}

@@ -20,14 +20,35 @@ namespace {
 /// Links (bends) per chunk: the chunk's inputs and terms stay in the L1 cache.
 constexpr std::size_t kChunk = 256;
 
-/// F_k = (0 + c_t (Z - X)) + S_k / dA_k, as compute_forces rounds it, for
-/// points [p0, p1), with f holding S there.
+/// The structure's arrays as the kernels read them.
 template <int D>
-void finish_points(const double* X, const double* Z, const double* tether, const double* dA, double* f, int p0,
-                   int p1) {
+struct Arrays {
+  explicit Arrays(const Structure<D>& s)
+      : links(s.links.data()), bends(s.bends.data()), X(s.position.data()), Z(s.target.data()),
+        tether(s.tether.data()), rest(s.bend_rest.data()), dA(s.measure.data()) {}
+  const Link* links;
+  const Bend* bends;
+  const double *X, *Z, *tether, *rest, *dA;
+};
+
+/// F_k = (0 + c_t (Z - X)) + S_k / dA_k, as compute_forces rounds it, for
+/// points [p0, p1), with component d of S_k at S[(k - p0) * point + d * comp]
+/// (S may be F itself: each entry is read before it is written).
+template <int D>
+void finish_points(const Arrays<D>& arr, double* f, int p0, int p1, const double* S, std::ptrdiff_t point,
+                   std::ptrdiff_t comp) {
 #pragma omp simd
   for (int k = p0; k < p1; ++k)
-    for (int d = 0; d < D; ++d) f[D * k + d] = (0.0 + (Z[D * k + d] - X[D * k + d]) * tether[k]) + f[D * k + d] / dA[k];
+    for (int d = 0; d < D; ++d)
+      f[D * k + d] =
+          (0.0 + (arr.Z[D * k + d] - arr.X[D * k + d]) * arr.tether[k]) + S[(k - p0) * point + d * comp] / arr.dA[k];
+}
+
+/// The team the kernels run on: all threads for a structure of at least
+/// kParallelMarkers points, else one.
+int team_for(int points) {
+  return static_cast<std::size_t>(points) >= kParallelMarkers && omp_get_max_threads() > 1 ? omp_get_max_threads()
+                                                                                            : 1;
 }
 
 /// A tube's links l = 2 c (+1 for axial ones) of one ring, c < nc, from
@@ -227,15 +248,13 @@ template <int D>
 bool StructureForces<D>::compute_tube(const Structure<D>& s, double* const f) {
   const int R = tube_.rings, nc = tube_.ring;
   const bool with_bends = tube_.bends;
-  const Link* links = s.links.data();
-  const Bend* bends = s.bends.data();
-  const double* X = s.position.data();
-  const double* Z = s.target.data();
-  const double* tether = s.tether.data();
-  const double* rest = s.bend_rest.data();
-  const double* dA = s.measure.data();
-  const bool parallel = static_cast<std::size_t>(points_) >= kParallelMarkers && omp_get_max_threads() > 1;
-  const int threads = parallel ? omp_get_max_threads() : 1;
+  const Arrays<D> arr(s);
+  const Link* const links = arr.links;
+  const Bend* const bends = arr.bends;
+  const double* const X = arr.X;
+  const double* const rest = arr.rest;
+  const int threads = team_for(points_);
+  const bool parallel = threads > 1;
   // Per thread: 5 rings of positions, 2 of axial pulls, 3 of axial bend
   // terms, 1 of ring pulls, of ring bend terms and of sums, and 3 of
   // scratch, D x nc each (by component), and (D + 1) nc of constants.
@@ -369,14 +388,9 @@ bool StructureForces<D>::compute_tube(const Structure<D>& s, double* const f) {
             sum[d * nc + l.c] = S;
           }
         }
-        // F = (0 + c_t (Z - X)) + S / dA, as finish_points.
-        const std::size_t base = static_cast<std::size_t>(a) * static_cast<std::size_t>(nc);
-        const double *xa = X + D * base, *za = Z + D * base, *ta = tether + base, *aa = dA + base;
-        double* const fa = f + D * base;
-#pragma omp simd
-        for (int c = 0; c < nc; ++c)
-          for (int d = 0; d < D; ++d)
-            fa[D * c + d] = (0.0 + (za[D * c + d] - xa[D * c + d]) * ta[c]) + sum[d * nc + c] / aa[c];
+        // F = (0 + c_t (Z - X)) + S / dA for the ring, S from `sum` (by component).
+        const int base = a * nc;
+        finish_points<D>(arr, f, base, base + nc, sum, 1, nc);
       }
       zero_length = zero_length || zero;
     }
@@ -386,15 +400,13 @@ bool StructureForces<D>::compute_tube(const Structure<D>& s, double* const f) {
 
 template <int D>
 void StructureForces<D>::compute_any(const Structure<D>& s, double* const f) {
-  const Link* links = s.links.data();
-  const Bend* bends = s.bends.data();
-  const double* X = s.position.data();
-  const double* Z = s.target.data();
-  const double* tether = s.tether.data();
-  const double* rest = s.bend_rest.data();
-  const double* dA = s.measure.data();
-  const bool parallel = static_cast<std::size_t>(points_) >= kParallelMarkers && omp_get_max_threads() > 1;
-  const int threads = parallel ? omp_get_max_threads() : 1;
+  const Arrays<D> arr(s);
+  const Link* const links = arr.links;
+  const Bend* const bends = arr.bends;
+  const double* const X = arr.X;
+  const double* const rest = arr.rest;
+  const int threads = team_for(points_);
+  const bool parallel = threads > 1;
   const std::vector<Share>& all = shares(s, threads);
 #pragma omp parallel num_threads(threads) if (parallel)
   {
@@ -464,7 +476,7 @@ void StructureForces<D>::compute_any(const Structure<D>& s, double* const f) {
           }
         }
       }
-      finish_points<D>(X, Z, tether, dA, f, p0, p1);
+      finish_points<D>(arr, f, p0, p1, f + D * p0, D, 1);
     }
   }
 }

@@ -497,8 +497,9 @@ int main(int argc, char** argv) {
     double total = 0.0, total1 = 0.0;
     for (const char* p : {"stencils", "spread", "interpolate"}) {
       j[std::string(p) + "_ns_per_marker"] = get("ib/" + model + "/" + p + T, "ns_per_marker");
+      j[std::string(p) + "_ns_per_marker_1thread"] = get("ib/" + model + "/" + p + T1, "ns_per_marker");
       total += j[std::string(p) + "_ns_per_marker"].get<double>();
-      total1 += get("ib/" + model + "/" + p + T1, "ns_per_marker");
+      total1 += j[std::string(p) + "_ns_per_marker_1thread"].get<double>();
     }
     j["markers"] = get("ib/" + model + "/spread" + T, "markers");
     // The structure forces as the runs make them (parallel for loop3d) and by the plain loops (serial).
@@ -572,9 +573,12 @@ int main(int argc, char** argv) {
   for (const std::string model : {"tank2d", "loop3d"}) {
     const auto& j = out["ib"][model];
     fmt::print("  IB {:<7} {:6.0f} markers: stencils {:6.1f}, spread {:6.1f}, interpolate {:6.1f} ns/marker "
-               "(all three {:.1f}; 1 thread {:.1f}); forces {:.1f} (1 thread {:.1f}, plain loops {:.1f})\n",
+               "(1 thread {:.1f}, {:.1f}, {:.1f}; all three {:.1f}, 1 thread {:.1f}); "
+               "forces {:.1f} (1 thread {:.1f}, plain loops {:.1f})\n",
                model, j["markers"].get<double>(), j["stencils_ns_per_marker"].get<double>(),
                j["spread_ns_per_marker"].get<double>(), j["interpolate_ns_per_marker"].get<double>(),
+               j["stencils_ns_per_marker_1thread"].get<double>(), j["spread_ns_per_marker_1thread"].get<double>(),
+               j["interpolate_ns_per_marker_1thread"].get<double>(),
                j["ns_per_marker"].get<double>(), j["ns_per_marker_1thread"].get<double>(),
                j["forces_ns_per_marker"].get<double>(), j["forces_ns_per_marker_1thread"].get<double>(),
                j["forces_reference_ns_per_marker"].get<double>());

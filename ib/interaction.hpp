@@ -21,6 +21,7 @@
 #include <cmath>
 #include <cstdint>
 #include <cstring>
+#include <utility>
 #include <vector>
 
 #include <omp.h>
@@ -88,6 +89,10 @@ class Stencils {
   [[nodiscard]] int support() const { return support_; }
   /// Number of colouring slabs along the longest axis (even), or 0 if the grid is too thin to colour.
   [[nodiscard]] int slabs() const { return slabs_; }
+  /// The markers of slab s, in index order: a pointer to the first and the count.
+  [[nodiscard]] std::pair<const int*, int> slab_markers(int s) const {
+    return {slab_marker_.data() + slab_start_[s], slab_start_[s + 1] - slab_start_[s]};
+  }
   /// The markers of slab s, in index order.
   template <class Visit>
   void for_each_marker_in_slab(int s, Visit&& visit) const {
@@ -111,6 +116,13 @@ class Stencils {
   /// weights (w[0][a] * wy) * wz, a = 0..3 (wz = 1 in 2D: the same products).
   template <class Visit>
   void for_each_row(std::size_t k, Visit&& visit) const {
+    const MarkerStencil<D>& st = stencils_[k];
+    for_each_row_index(k, [&](std::size_t base, int b, int c) { visit(base, st.w[1][b], D == 2 ? 1.0 : st.w[2][c]); });
+  }
+  /// The same rows as for_each_row, as visit(base, b, c): the row's y and z
+  /// weight indices (c = 0 in 2D), for loops over several markers' weights.
+  template <class Visit>
+  void for_each_row_index(std::size_t k, Visit&& visit) const {
     // The row bases as index(x0, 0, 0) plus y and z offsets, made once per
     // marker: the same indices as grid_.index(x0, y, z) for every row, not
     // one product chain per row.
@@ -121,14 +133,22 @@ class Stencils {
     std::array<std::size_t, 4> oy;
     for (int b = 0; b < 4; ++b) oy[b] = x0 + sy * static_cast<std::size_t>(st.node[1][b]);
     if constexpr (D == 2) {
-      for (int b = 0; b < 4; ++b) visit(oy[b], st.w[1][b], 1.0);
+      for (int b = 0; b < 4; ++b) visit(oy[b], b, 0);
     } else {
       const std::size_t sz = sy * static_cast<std::size_t>(p[1]);
       for (int c = 0; c < 4; ++c) {
         const std::size_t oz = sz * static_cast<std::size_t>(st.node[2][c]);
-        for (int b = 0; b < 4; ++b) visit(oy[b] + oz, st.w[1][b], st.w[2][c]);
+        for (int b = 0; b < 4; ++b) visit(oy[b] + oz, b, c);
       }
     }
+  }
+  /// Whether markers j and k have contiguous_rows stencils on the same nodes
+  /// (the same first node in every direction): their rows are the same rows.
+  [[nodiscard]] bool same_rows(std::size_t j, std::size_t k) const {
+    if (!contiguous_rows(j)) return false;
+    for (int d = 0; d < D; ++d)
+      if (stencils_[j].node[d][0] != stencils_[k].node[d][0]) return false;
+    return true;
   }
   /// Calls visit(storage index, weight) for every node of marker k, in a fixed order.
   template <class Visit>
@@ -323,6 +343,99 @@ inline void spread_marker(const Stencils<D>& stencils, const Points<D>& F, const
   });
 }
 
+/// The longest run of markers spread together (spread_run).
+inline constexpr int kMaxRun = 8;
+
+/// Runs spread_run(ks, m) over all markers in the coloured order, the order of
+/// for_each_marker_coloured, in runs: m consecutive markers ks[0..m-1] of that
+/// order with the same rows (Stencils::same_rows), at most kMaxRun; a marker
+/// without contiguous rows is a run of one.
+template <int D, class SpreadRun>
+void for_each_run_coloured(const Stencils<D>& stencils, SpreadRun&& spread_run) {
+  // The runs of count markers, the i-th of them marker_at(i).
+  auto walk = [&](auto&& marker_at, int count) {
+    std::array<std::size_t, kMaxRun> ks;
+    int m = 0;
+    for (int i = 0; i < count; ++i) {
+      const std::size_t k = marker_at(i);
+      if (m > 0 && (m == kMaxRun || !stencils.same_rows(ks[0], k))) {
+        spread_run(ks.data(), m);
+        m = 0;
+      }
+      ks[m++] = k;
+    }
+    if (m > 0) spread_run(ks.data(), m);
+  };
+  const int slabs = stencils.slabs();
+  if (slabs == 0) {
+    walk([](int i) { return static_cast<std::size_t>(i); }, static_cast<int>(stencils.size()));
+    return;
+  }
+  const bool parallel = stencils.size() >= kParallelMarkers;  // as for_each_marker_coloured
+  for (int colour = 0; colour < 2; ++colour) {
+#pragma omp parallel for schedule(dynamic, 1) if (parallel)
+    for (int pair = 0; pair < slabs / 2; ++pair) {
+      const auto [first, count] = stencils.slab_markers(2 * pair + colour);
+      walk([first](int i) { return static_cast<std::size_t>(first[i]); }, count);
+    }
+  }
+}
+
+/// The terms of up to kMaxRun markers for C fields: amount[j][c] is marker
+/// j's force density for field c times its measure over h^D.
+template <int C>
+using RunAmounts = std::array<std::array<double, C>, kMaxRun>;
+
+/// Spreads m markers ks[0..m-1] with the same rows (Stencils::same_rows)
+/// onto C fields at once: every row is loaded and stored once for all of
+/// them, and each marker's term added to it in turn, the same products and
+/// sums in the same order as spread_marker on each in turn, bit for bit.
+/// Markers that follow one another along a structure mostly share their
+/// stencil's first node (loop3d's at h/2 spacing in runs of 2 on average,
+/// tank2d's at h/4 in runs of 4), and one at a time, each marker's loads wait
+/// for the stores of the one before.
+template <int D, int C, int m>
+inline void spread_rows(const Stencils<D>& stencils, const std::size_t* ks, const RunAmounts<C>& amount,
+                        const std::array<double*, C>& f, std::uint8_t* mark) {
+  const std::array<double*, C> fl = f;  // locals: store_row may alias anything (spread_marker)
+  std::array<Row4, m> wx;
+  std::array<const MarkerStencil<D>*, m> st;
+  for (int j = 0; j < m; ++j) {
+    st[j] = &stencils[ks[j]];
+    wx[j] = load_row(st[j]->w[0].data());
+  }
+  stencils.for_each_row_index(ks[0], [&](std::size_t base, int b, int c) {
+    std::array<Row4, m> w;
+    for (int j = 0; j < m; ++j) w[j] = D == 2 ? wx[j] * st[j]->w[1][b] : (wx[j] * st[j]->w[1][b]) * st[j]->w[2][c];
+    for (int d = 0; d < C; ++d) {
+      Row4 row = load_row(fl[d] + base);
+      for (int j = 0; j < m; ++j) row = row + w[j] * amount[j][d];
+      store_row(fl[d] + base, row);
+    }
+    if (mark) {
+      constexpr std::uint32_t ones = 0x01010101u;
+      std::memcpy(mark + base, &ones, sizeof ones);
+    }
+  });
+}
+
+/// spread_rows for a run of m = 1..kMaxRun markers.
+template <int D, int C>
+inline void spread_run(const Stencils<D>& stencils, const std::size_t* ks, int m, const RunAmounts<C>& amount,
+                       const std::array<double*, C>& f, std::uint8_t* mark) {
+  static_assert(kMaxRun == 8);
+  switch (m) {
+    case 1: spread_rows<D, C, 1>(stencils, ks, amount, f, mark); break;
+    case 2: spread_rows<D, C, 2>(stencils, ks, amount, f, mark); break;
+    case 3: spread_rows<D, C, 3>(stencils, ks, amount, f, mark); break;
+    case 4: spread_rows<D, C, 4>(stencils, ks, amount, f, mark); break;
+    case 5: spread_rows<D, C, 5>(stencils, ks, amount, f, mark); break;
+    case 6: spread_rows<D, C, 6>(stencils, ks, amount, f, mark); break;
+    case 7: spread_rows<D, C, 7>(stencils, ks, amount, f, mark); break;
+    default: spread_rows<D, C, 8>(stencils, ks, amount, f, mark); break;
+  }
+}
+
 template <int D>
 std::array<double*, D> components(VectorField<D>& field) {
   std::array<double*, D> f{};
@@ -339,8 +452,16 @@ void spread(const Stencils<D>& stencils, const Points<D>& F, const Eigen::Vector
             std::uint8_t* mark = nullptr) {
   const double inv_hd = 1.0 / std::pow(force.grid().h, D);
   const auto f = components(force);
-  for_each_marker_coloured(stencils,
-                           [&](std::size_t k) { spread_marker<D>(stencils, F, measure, inv_hd, f, k, mark); });
+  for_each_run_coloured(stencils, [&](const std::size_t* ks, int m) {
+    if (!stencils.contiguous_rows(ks[0])) {  // a run of one
+      spread_marker<D>(stencils, F, measure, inv_hd, f, ks[0], mark);
+      return;
+    }
+    RunAmounts<D> amount;
+    for (int j = 0; j < m; ++j)
+      for (int d = 0; d < D; ++d) amount[j][d] = F(d, ks[j]) * measure(ks[j]) * inv_hd;
+    spread_run<D, D>(stencils, ks, m, amount, f, mark);
+  });
 }
 
 /// The plain serial spreading, markers in index order: the oracle of `spread`.
@@ -402,18 +523,16 @@ template <int D>
 void spread_component(const Stencils<D>& stencils, const Points<D>& F, int a, const Eigen::VectorXd& measure,
                       double* field) {
   const double inv_hd = 1.0 / std::pow(stencils.grid().h, D);
-  for_each_marker_coloured(stencils, [&](std::size_t k) {
-    const double amount = F(a, k) * measure(k) * inv_hd;
-    if (stencils.contiguous_rows(k)) {
-      // The same products and sums as for_each_node's, four contiguous nodes at a time.
-      const Row4 wx = load_row(stencils[k].w[0].data());
-      stencils.for_each_row(k, [&](std::size_t base, double wy, double wz) {
-        const Row4 w = D == 2 ? wx * wy : (wx * wy) * wz;
-        store_row(field + base, load_row(field + base) + w * amount);
-      });
+  for_each_run_coloured(stencils, [&](const std::size_t* ks, int m) {
+    if (!stencils.contiguous_rows(ks[0])) {  // a run of one
+      const double amount = F(a, ks[0]) * measure(ks[0]) * inv_hd;
+      stencils.for_each_node(ks[0], [&](std::size_t idx, double w) { field[idx] += w * amount; });
       return;
     }
-    stencils.for_each_node(k, [&](std::size_t idx, double w) { field[idx] += w * amount; });
+    // The same products and sums as for_each_node's, four contiguous nodes at a time.
+    RunAmounts<1> amount;
+    for (int j = 0; j < m; ++j) amount[j][0] = F(a, ks[j]) * measure(ks[j]) * inv_hd;
+    spread_run<D, 1>(stencils, ks, m, amount, {field}, nullptr);
   });
 }
 

@@ -2,6 +2,8 @@
 #include <gtest/gtest.h>
 
 #include <algorithm>
+#include <cmath>
+#include <numbers>
 #include <random>
 
 #include <omp.h>
@@ -318,3 +320,118 @@ TEST(Interaction, StencilsUpdatedInPlaceEqualFreshOnesAtAnyThreadCount) {
   }
   omp_set_num_threads(2);
 }
+
+namespace {
+/// Markers along circles at h/8 spacing (so that runs of markers with the
+/// same rows reach kMaxRun and stop at it): concentric ones in x-y (in 3D at
+/// several heights, wavy in z), enough for the threaded loops; one around
+/// the periodic seam x = 0 (stencils that wrap: runs of one); and a few
+/// random markers.
+template <int D>
+void curve_markers(const Grid<D>& g, std::mt19937& rng, Points<D>& X, Points<D>& F, Eigen::VectorXd& dA) {
+  std::uniform_real_distribution<double> uni(0.0, 1.0);
+  const double lx = g.cells[0] * g.h, ly = g.cells[1] * g.h, lz = D == 3 ? g.cells[D - 1] * g.h : 0.0;
+  std::vector<std::array<double, D>> p;
+  auto circle = [&](double cx, double r, double z) {
+    const int n = static_cast<int>(2.0 * std::numbers::pi * r / (g.h / 8.0));
+    for (int i = 0; i < n; ++i) {
+      const double t = 2.0 * std::numbers::pi * i / n;
+      std::array<double, D> x{};
+      x[0] = std::fmod(cx + r * std::cos(t) + lx, lx);
+      x[1] = 0.5 * ly + r * std::sin(t);
+      if constexpr (D == 3) x[2] = z + 0.1 * r * std::sin(2.0 * t);
+      p.push_back(x);
+    }
+  };
+  const double rmax = 0.45 * std::min(lx, ly);
+  for (int level = 0; level < (D == 3 ? 4 : 1); ++level)
+    for (double r = 0.2 * rmax; r < rmax; r += 0.5 * g.h) circle(0.5 * lx, r, (level + 0.5) * lz / 4.0);
+  circle(0.0, 0.5 * rmax, 0.5 * lz);
+  for (int i = 0; i < 50; ++i) {
+    std::array<double, D> x{};
+    for (int d = 0; d < D; ++d) x[d] = uni(rng) * g.cells[d] * g.h;
+    p.push_back(x);
+  }
+  const int markers = static_cast<int>(p.size());
+  X.resize(D, markers);
+  F.resize(D, markers);
+  dA.resize(markers);
+  for (int k = 0; k < markers; ++k) {
+    for (int d = 0; d < D; ++d) {
+      X(d, k) = p[k][d];
+      F(d, k) = uni(rng) - 0.5;
+    }
+    dA(k) = 0.01 + uni(rng) * 0.02;
+  }
+}
+
+/// The spreading in runs of markers with the same rows (spread_run) against
+/// the same markers one at a time in the same coloured order
+/// (for_each_marker_coloured with spread_marker, and for_each_node for a MAC
+/// component): the same terms in the same order at every node, so the same
+/// bits, and the same marks; on 1 and 2 threads.
+template <int D>
+void check_spread_runs(std::array<int, D> cells) {
+  Grid<D> g;
+  g.cells = cells;
+  g.h = 0.25;
+  const DeltaKernel kernel = make_kernel("cosine4");
+  std::mt19937 rng(23);
+  Points<D> X, F;
+  Eigen::VectorXd dA;
+  curve_markers(g, rng, X, F, dA);
+  ASSERT_GE(static_cast<std::size_t>(X.cols()), kParallelMarkers);  // the threaded loops run
+  const Stencils<D> st(kernel, g, X);
+  ASSERT_GE(st.slabs(), 2);
+  // The runs: full ones, shorter ones and single markers (the seam's);
+  // counted on one thread (the walk is parallel on more).
+  omp_set_num_threads(1);
+  int full = 0, partial = 0, single = 0, covered = 0;
+  for_each_run_coloured(st, [&](const std::size_t* ks, int m) {
+    for (int j = 1; j < m; ++j) ASSERT_TRUE(st.same_rows(ks[0], ks[j]));
+    full += m == kMaxRun;
+    partial += m > 1 && m < kMaxRun;
+    single += m == 1;
+    covered += m;
+  });
+  EXPECT_EQ(covered, X.cols());
+  EXPECT_GT(full, 0);
+  EXPECT_GT(partial, 0);
+  EXPECT_GT(single, 0);
+
+  const double inv_hd = 1.0 / std::pow(g.h, D);
+  VectorField<D> ref(g);
+  std::vector<std::uint8_t> ref_mark(g.storage_size(), 0);
+  const auto fr = components(ref);
+  for_each_marker_coloured(st, [&](std::size_t k) { spread_marker<D>(st, F, dA, inv_hd, fr, k, ref_mark.data()); });
+  MacStencils<D> mac;
+  mac.update(kernel, g, X);
+  VectorField<D> mac_ref(g);
+  for (int a = 0; a < D; ++a)
+    for_each_marker_coloured(mac.component[a], [&](std::size_t k) {
+      const double amount = F(a, k) * dA(k) * inv_hd;
+      mac.component[a].for_each_node(k, [&](std::size_t idx, double w) { mac_ref.component(a)[idx] += w * amount; });
+    });
+  for (int threads : {1, 2}) {
+    omp_set_num_threads(threads);
+    VectorField<D> f(g), mac_f(g);
+    std::vector<std::uint8_t> mark(g.storage_size(), 0);
+    spread(st, F, dA, f, mark.data());
+    spread(mac, F, dA, mac_f);
+    ASSERT_EQ(mark, ref_mark) << threads << " threads";
+    double largest = 0.0;
+    for (int d = 0; d < D; ++d)
+      for (std::size_t i = 0; i < g.storage_size(); ++i) {
+        ASSERT_EQ(f.component(d)[i], ref.component(d)[i]) << "component " << d << " node " << i << ", " << threads;
+        ASSERT_EQ(mac_f.component(d)[i], mac_ref.component(d)[i]) << "MAC component " << d << " node " << i;
+        largest = std::max(largest, std::abs(ref.component(d)[i]));
+      }
+    EXPECT_GT(largest, 0.0);
+  }
+  omp_set_num_threads(2);
+}
+}  // namespace
+
+TEST(Interaction, SpreadInRunsEqualsOneMarkerAtATimeAtAnyThreadCount2D) { check_spread_runs<2>({64, 48}); }
+
+TEST(Interaction, SpreadInRunsEqualsOneMarkerAtATimeAtAnyThreadCount3D) { check_spread_runs<3>({32, 40, 16}); }

@@ -94,7 +94,7 @@ int max_threads() { return omp_get_max_threads(); }
 void triad(benchmark::State& state) {
   omp_set_num_threads(static_cast<int>(state.range(0)));
   const std::size_t n = (std::size_t{1} << 24) / size_divisor;
-  std::vector<double> a(n, 1.0), b(n, 2.0), c(n, 3.0);
+  HostSpace::buffer<double> a(n, 1.0), b(n, 2.0), c(n, 3.0);  // the fields' allocation (huge pages)
   for (auto _ : state) {
 #pragma omp parallel for schedule(static)
     for (std::size_t i = 0; i < n; ++i) a[i] = b[i] + 3.0 * c[i];
@@ -110,7 +110,7 @@ void update_in_place(benchmark::State& state) {
   const std::size_t n = (std::size_t{1} << 27) / size_divisor / Q / 8 * 8;  // 1 GiB in all, beyond any cache
   // One allocation, the streams at padded offsets, as the LBM stores its populations.
   const std::size_t stride = n + 40;
-  std::vector<double> f(Q * stride, 1.0);
+  HostSpace::buffer<double> f(Q * stride, 1.0);
   std::array<double*, Q> p{};
   for (int q = 0; q < Q; ++q) p[q] = f.data() + q * stride;
   for (auto _ : state) {
@@ -216,6 +216,36 @@ void ib(benchmark::State& state, IbCase<D> (*make)(), int part) {
   state.counters["ns_per_marker"] = benchmark::Counter(markers * state.iterations() / 1e9,
                                                        benchmark::Counter::kIsRate | benchmark::Counter::kInvert);
   state.counters["markers"] = markers;
+}
+
+/// Spreading (part 1) or interpolation (part 2) as a run does them: each
+/// right after the model's LBM step (not timed), whose sweep has streamed
+/// the populations through the caches, into and from the fluid's own force
+/// and velocity; the run's own markers and nodes. Manual time: the IB part only.
+template <int D>
+void ib_after_step(benchmark::State& state, IbCase<D> (*make)(), int part) {
+  using L = std::conditional_t<D == 2, lbm::D2Q9, lbm::D3Q19>;
+  omp_set_num_threads(static_cast<int>(state.range(0)));
+  IbCase<D> c = make();
+  const DeltaKernel kernel = make_kernel(KernelKind::cosine4);
+  const Stencils<D> st(kernel, c.grid, c.s.position);
+  lbm::Fluid<L> fluid(c.grid, {lbm::CollisionKind::regularized, 0.51, 3.0 / 16, lbm::Precision::double_});
+  // Forces small enough that the fluid stays near rest however many steps run.
+  const Points<D> F = 1e-9 * Points<D>::Random(D, c.s.position.cols());
+  std::vector<std::uint8_t> needed(c.grid.storage_size(), 0);
+  spread(st, F, c.s.measure, fluid.force(), needed.data());
+  Points<D> U;
+  for (auto _ : state) {
+    fluid.step(lbm::Fluid<L>::ForceAfter::clear, needed);
+    const auto t0 = std::chrono::steady_clock::now();
+    if (part == 1) spread(st, F, c.s.measure, fluid.force(), needed.data());
+    else interpolate(st, fluid.velocity_where_needed(), U);
+    state.SetIterationTime(std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count());
+    benchmark::ClobberMemory();
+  }
+  const double markers = static_cast<double>(c.s.position.cols());
+  state.counters["ns_per_marker"] = benchmark::Counter(markers * state.iterations() / 1e9,
+                                                       benchmark::Counter::kIsRate | benchmark::Counter::kInvert);
 }
 
 /// The CPUs this process may run on (empty where that cannot be told).
@@ -421,6 +451,20 @@ int main(int argc, char** argv) {
     reg(std::string("ib/tank2d/") + part[p], [=](benchmark::State& s) { ib<2>(s, tank2d_case, p); });
     reg(std::string("ib/loop3d/") + part[p], [=](benchmark::State& s) { ib<3>(s, loop3d_case, p); });
   }
+  // The same two parts as in a run, after each LBM step (manual time: the part alone).
+  for (int p = 1; p <= 2; ++p)
+    for (int t : threads)
+      for (const bool tank : {true, false})
+        benchmark::RegisterBenchmark(fmt::format("ib/{}/{}_after_step/threads:{}", tank ? "tank2d" : "loop3d",
+                                                 part[p], t).c_str(),
+                                     [=](benchmark::State& s) {
+                                       if (tank) ib_after_step<2>(s, tank2d_case, p);
+                                       else ib_after_step<3>(s, loop3d_case, p);
+                                     })
+            ->Arg(t)
+            ->UseManualTime()
+            ->MinTime(min_time)
+            ->Unit(benchmark::kMillisecond);
   reg("spectral/tank2d/step", [=](benchmark::State& s) { spectral_step<2>(s, grid2(512, 128, h2)); });
   reg("spectral/tank2d/ffts", [=](benchmark::State& s) { spectral_ffts<2>(s, grid2(512, 128, h2)); });
   reg("spectral/loop3d/step", [=](benchmark::State& s) { spectral_step<3>(s, grid3(32, 128, 64, h3)); });
@@ -501,6 +545,10 @@ int main(int argc, char** argv) {
       total += j[std::string(p) + "_ns_per_marker"].get<double>();
       total1 += j[std::string(p) + "_ns_per_marker_1thread"].get<double>();
     }
+    for (const char* p : {"spread", "interpolate"})
+      for (const auto& [at, suffix] : {std::pair{T, std::string()}, std::pair{T1, std::string("_1thread")}})
+        j[std::string(p) + "_after_step_ns_per_marker" + suffix] =
+            get("ib/" + model + "/" + p + "_after_step" + at, "ns_per_marker");
     j["markers"] = get("ib/" + model + "/spread" + T, "markers");
     // The structure forces as the runs make them (parallel for loop3d) and by the plain loops (serial).
     j["forces_ns_per_marker"] = get("ib/" + model + "/forces" + T, "ns_per_marker");
@@ -582,6 +630,12 @@ int main(int argc, char** argv) {
                j["ns_per_marker"].get<double>(), j["ns_per_marker_1thread"].get<double>(),
                j["forces_ns_per_marker"].get<double>(), j["forces_ns_per_marker_1thread"].get<double>(),
                j["forces_reference_ns_per_marker"].get<double>());
+    fmt::print("  IB {:<7} as in a run, right after an LBM step: spread {:6.1f}, interpolate {:6.1f} ns/marker "
+               "(1 thread {:.1f}, {:.1f})\n",
+               model, j["spread_after_step_ns_per_marker"].get<double>(),
+               j["interpolate_after_step_ns_per_marker"].get<double>(),
+               j["spread_after_step_ns_per_marker_1thread"].get<double>(),
+               j["interpolate_after_step_ns_per_marker_1thread"].get<double>());
     const auto& s = out["spectral"][model];
     fmt::print("  spectral {:<7} step {:7.2f} ms, its FFTs {:7.2f} ms: {:.2f}x (1 thread {:.2f} ms, {:.2f} ms: {:.2f}x); "
                "timed by turns in one loop {:.2f}x (1 thread {:.2f}x)\n",

@@ -62,13 +62,23 @@ struct Grid {
   }
 };
 
+/// madvise(MADV_HUGEPAGE) on [p, p + bytes) (a hint: where the kernel gives
+/// no huge pages, nothing changes but the speed).
+void advise_huge_pages(void* p, std::size_t bytes) noexcept;
+
 /// Alignment in bytes of every field and population allocation: one cache
 /// line, and one AVX-512 vector. With rows whose length is a multiple of the
 /// kernels' vector width, every row starts on it, so the kernels' vector
 /// loads and stores never straddle two cache lines.
 inline constexpr std::size_t kFieldAlignment = 64;
 
-/// std::allocator with kFieldAlignment (C++17 aligned new).
+/// Allocations of at least this many bytes are made of whole 2 MiB pages
+/// and offered to the kernel as transparent huge pages.
+inline constexpr std::size_t kHugePage = std::size_t{2} << 20;
+
+/// std::allocator with kFieldAlignment (C++17 aligned new); a large
+/// allocation starts on a 2 MiB boundary, spans whole 2 MiB pages, and is
+/// marked MADV_HUGEPAGE before it is first touched.
 template <class T>
 struct AlignedAllocator {
   using value_type = T;
@@ -76,9 +86,17 @@ struct AlignedAllocator {
   template <class U>
   explicit AlignedAllocator(const AlignedAllocator<U>&) noexcept {}
   T* allocate(std::size_t n) {
-    return static_cast<T*>(::operator new(n * sizeof(T), std::align_val_t{kFieldAlignment}));
+    const std::size_t bytes = n * sizeof(T);
+    if (bytes < kHugePage) return static_cast<T*>(::operator new(bytes, std::align_val_t{kFieldAlignment}));
+    const std::size_t rounded = (bytes + kHugePage - 1) / kHugePage * kHugePage;
+    void* p = ::operator new(rounded, std::align_val_t{kHugePage});
+    advise_huge_pages(p, rounded);
+    return static_cast<T*>(p);
   }
-  void deallocate(T* p, std::size_t) noexcept { ::operator delete(p, std::align_val_t{kFieldAlignment}); }
+  void deallocate(T* p, std::size_t n) noexcept {
+    if (n * sizeof(T) < kHugePage) ::operator delete(p, std::align_val_t{kFieldAlignment});
+    else ::operator delete(p, std::align_val_t{kHugePage});
+  }
   template <class U>
   bool operator==(const AlignedAllocator<U>&) const noexcept {
     return true;

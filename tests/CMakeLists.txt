@@ -20,7 +20,7 @@ function(vpump_test name)
                        PROPERTIES ENVIRONMENT OMP_NUM_THREADS=2 PROCESSORS 2)
 endfunction()
 
-vpump_test(test_core core/test_config.cpp core/test_balance.cpp)
+vpump_test(test_core core/test_config.cpp core/test_balance.cpp core/test_memory.cpp)
 vpump_test(test_geometry geometry/test_tank2d.cpp geometry/test_loop3d.cpp)
 vpump_test(test_ib ib/test_kernels.cpp ib/test_interaction.cpp ib/test_forces.cpp ib/test_disk.cpp)
 vpump_test(test_lbm lbm/test_lattice.cpp lbm/test_units.cpp lbm/test_validation.cpp lbm/test_validation3d.cpp

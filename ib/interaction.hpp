@@ -381,26 +381,27 @@ void for_each_run_coloured(const Stencils<D>& stencils, SpreadRun&& spread_run) 
   }
 }
 
-/// The terms of up to kMaxRun markers for C fields: amount[j][c] is marker
-/// j's force density for field c times its measure over h^D.
-template <int C>
-using RunAmounts = std::array<std::array<double, C>, kMaxRun>;
-
 /// Spreads m markers ks[0..m-1] with the same rows (Stencils::same_rows)
 /// onto C fields at once: every row is loaded and stored once for all of
 /// them, and each marker's term added to it in turn, the same products and
 /// sums in the same order as spread_marker on each in turn, bit for bit.
-/// Markers that follow one another along a structure mostly share their
-/// stencil's first node (loop3d's at h/2 spacing in runs of 2 on average,
-/// tank2d's at h/4 in runs of 4), and one at a time, each marker's loads wait
-/// for the stores of the one before.
-template <int D, int C, int m>
-inline void spread_rows(const Stencils<D>& stencils, const std::size_t* ks, const RunAmounts<C>& amount,
+/// amount(k, c) is marker k's force density for field c times its measure
+/// over h^D. Markers that follow one another along a structure mostly share
+/// their stencil's first node (loop3d's at h/2 spacing in runs of 2 on
+/// average, tank2d's at h/4 in runs of 4), and one at a time, each marker's
+/// loads wait for the stores of the one before.
+template <int D, int C, int m, class Amount>
+inline void spread_rows(const Stencils<D>& stencils, const std::size_t* ks, const Amount& amount_of,
                         const std::array<double*, C>& f, std::uint8_t* mark) {
-  const std::array<double*, C> fl = f;  // locals: store_row may alias anything (spread_marker)
+  // Locals, the pointers and the amounts: store_row's memcpy may alias any
+  // object whose address is known outside, so such arrays would be read
+  // again after every store (as slow as no runs at all).
+  const std::array<double*, C> fl = f;
+  std::array<std::array<double, C>, m> amount;
   std::array<Row4, m> wx;
   std::array<const MarkerStencil<D>*, m> st;
   for (int j = 0; j < m; ++j) {
+    for (int d = 0; d < C; ++d) amount[j][d] = amount_of(ks[j], d);
     st[j] = &stencils[ks[j]];
     wx[j] = load_row(st[j]->w[0].data());
   }
@@ -420,19 +421,19 @@ inline void spread_rows(const Stencils<D>& stencils, const std::size_t* ks, cons
 }
 
 /// spread_rows for a run of m = 1..kMaxRun markers.
-template <int D, int C>
-inline void spread_run(const Stencils<D>& stencils, const std::size_t* ks, int m, const RunAmounts<C>& amount,
+template <int D, int C, class Amount>
+inline void spread_run(const Stencils<D>& stencils, const std::size_t* ks, int m, const Amount& amount_of,
                        const std::array<double*, C>& f, std::uint8_t* mark) {
   static_assert(kMaxRun == 8);
   switch (m) {
-    case 1: spread_rows<D, C, 1>(stencils, ks, amount, f, mark); break;
-    case 2: spread_rows<D, C, 2>(stencils, ks, amount, f, mark); break;
-    case 3: spread_rows<D, C, 3>(stencils, ks, amount, f, mark); break;
-    case 4: spread_rows<D, C, 4>(stencils, ks, amount, f, mark); break;
-    case 5: spread_rows<D, C, 5>(stencils, ks, amount, f, mark); break;
-    case 6: spread_rows<D, C, 6>(stencils, ks, amount, f, mark); break;
-    case 7: spread_rows<D, C, 7>(stencils, ks, amount, f, mark); break;
-    default: spread_rows<D, C, 8>(stencils, ks, amount, f, mark); break;
+    case 1: spread_rows<D, C, 1>(stencils, ks, amount_of, f, mark); break;
+    case 2: spread_rows<D, C, 2>(stencils, ks, amount_of, f, mark); break;
+    case 3: spread_rows<D, C, 3>(stencils, ks, amount_of, f, mark); break;
+    case 4: spread_rows<D, C, 4>(stencils, ks, amount_of, f, mark); break;
+    case 5: spread_rows<D, C, 5>(stencils, ks, amount_of, f, mark); break;
+    case 6: spread_rows<D, C, 6>(stencils, ks, amount_of, f, mark); break;
+    case 7: spread_rows<D, C, 7>(stencils, ks, amount_of, f, mark); break;
+    default: spread_rows<D, C, 8>(stencils, ks, amount_of, f, mark); break;
   }
 }
 
@@ -457,9 +458,7 @@ void spread(const Stencils<D>& stencils, const Points<D>& F, const Eigen::Vector
       spread_marker<D>(stencils, F, measure, inv_hd, f, ks[0], mark);
       return;
     }
-    RunAmounts<D> amount;
-    for (int j = 0; j < m; ++j)
-      for (int d = 0; d < D; ++d) amount[j][d] = F(d, ks[j]) * measure(ks[j]) * inv_hd;
+    const auto amount = [&](std::size_t k, int d) { return F(d, k) * measure(k) * inv_hd; };
     spread_run<D, D>(stencils, ks, m, amount, f, mark);
   });
 }
@@ -530,8 +529,7 @@ void spread_component(const Stencils<D>& stencils, const Points<D>& F, int a, co
       return;
     }
     // The same products and sums as for_each_node's, four contiguous nodes at a time.
-    RunAmounts<1> amount;
-    for (int j = 0; j < m; ++j) amount[j][0] = F(a, ks[j]) * measure(ks[j]) * inv_hd;
+    const auto amount = [&](std::size_t k, int) { return F(a, k) * measure(k) * inv_hd; };
     spread_run<D, 1>(stencils, ks, m, amount, {field}, nullptr);
   });
 }

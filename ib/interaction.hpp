@@ -93,11 +93,6 @@ class Stencils {
   [[nodiscard]] std::pair<const int*, int> slab_markers(int s) const {
     return {slab_marker_.data() + slab_start_[s], slab_start_[s + 1] - slab_start_[s]};
   }
-  /// The markers of slab s, in index order.
-  template <class Visit>
-  void for_each_marker_in_slab(int s, Visit&& visit) const {
-    for (int m = slab_start_[s]; m < slab_start_[s + 1]; ++m) visit(static_cast<std::size_t>(slab_marker_[m]));
-  }
   [[nodiscard]] std::size_t size() const { return stencils_.size(); }
   [[nodiscard]] const MarkerStencil<D>& operator[](std::size_t k) const { return stencils_[k]; }
   [[nodiscard]] const Grid<D>& grid() const { return grid_; }
@@ -295,12 +290,15 @@ class Stencils {
   mutable LoadBalance balance_;
 };
 
-/// Runs spread_one(k) over all markers in the coloured order (see the top of this file).
-template <int D, class SpreadOne>
-void for_each_marker_coloured(const Stencils<D>& stencils, SpreadOne&& spread_one) {
+/// The coloured order (see the top of this file): visit(marker_at, count)
+/// for each slab, the even ones in parallel and then the odd ones, where
+/// marker_at(i), i < count, is the slab's i-th marker in index order; for a
+/// grid too thin to colour, once for all markers in index order.
+template <int D, class VisitSlab>
+void for_each_slab_coloured(const Stencils<D>& stencils, VisitSlab&& visit) {
   const int slabs = stencils.slabs();
   if (slabs == 0) {
-    for (std::size_t k = 0; k < stencils.size(); ++k) spread_one(k);
+    visit([](int i) { return static_cast<std::size_t>(i); }, static_cast<int>(stencils.size()));
     return;
   }
   // Threads only pay off for large structures: two parallel regions per
@@ -310,8 +308,19 @@ void for_each_marker_coloured(const Stencils<D>& stencils, SpreadOne&& spread_on
   const bool parallel = stencils.size() >= kParallelMarkers;
   for (int colour = 0; colour < 2; ++colour) {
 #pragma omp parallel for schedule(dynamic, 1) if (parallel)
-    for (int pair = 0; pair < slabs / 2; ++pair) stencils.for_each_marker_in_slab(2 * pair + colour, spread_one);
+    for (int pair = 0; pair < slabs / 2; ++pair) {
+      const auto [first, count] = stencils.slab_markers(2 * pair + colour);
+      visit([first](int i) { return static_cast<std::size_t>(first[i]); }, count);
+    }
   }
+}
+
+/// Runs spread_one(k) over all markers in the coloured order.
+template <int D, class SpreadOne>
+void for_each_marker_coloured(const Stencils<D>& stencils, SpreadOne&& spread_one) {
+  for_each_slab_coloured(stencils, [&](auto&& marker_at, int count) {
+    for (int i = 0; i < count; ++i) spread_one(marker_at(i));
+  });
 }
 
 /// Spreads marker k's force density F(:, k) measure(k) / h^D onto the D
@@ -352,8 +361,7 @@ inline constexpr int kMaxRun = 8;
 /// without contiguous rows is a run of one.
 template <int D, class SpreadRun>
 void for_each_run_coloured(const Stencils<D>& stencils, SpreadRun&& spread_run) {
-  // The runs of count markers, the i-th of them marker_at(i).
-  auto walk = [&](auto&& marker_at, int count) {
+  for_each_slab_coloured(stencils, [&](auto&& marker_at, int count) {
     std::array<std::size_t, kMaxRun> ks;
     int m = 0;
     for (int i = 0; i < count; ++i) {
@@ -365,20 +373,7 @@ void for_each_run_coloured(const Stencils<D>& stencils, SpreadRun&& spread_run) 
       ks[m++] = k;
     }
     if (m > 0) spread_run(ks.data(), m);
-  };
-  const int slabs = stencils.slabs();
-  if (slabs == 0) {
-    walk([](int i) { return static_cast<std::size_t>(i); }, static_cast<int>(stencils.size()));
-    return;
-  }
-  const bool parallel = stencils.size() >= kParallelMarkers;  // as for_each_marker_coloured
-  for (int colour = 0; colour < 2; ++colour) {
-#pragma omp parallel for schedule(dynamic, 1) if (parallel)
-    for (int pair = 0; pair < slabs / 2; ++pair) {
-      const auto [first, count] = stencils.slab_markers(2 * pair + colour);
-      walk([first](int i) { return static_cast<std::size_t>(first[i]); }, count);
-    }
-  }
+  });
 }
 
 /// Spreads m markers ks[0..m-1] with the same rows (Stencils::same_rows)

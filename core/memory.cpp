@@ -1,8 +1,9 @@
 // Transparent huge pages for the large field and population allocations
 // (core/grid.hpp): with 4 KiB pages, a D3Q19 sweep's 19 population streams
-// and the IB's scattered rows in the force and velocity fields miss the TLB
-// far more often than with 2 MiB pages. Debian's kernels give huge pages to
-// anonymous memory only where it is marked so (transparent_hugepage=madvise).
+// miss the TLB far more often than with 2 MiB pages (out of cache, the whole
+// step measured 20-30% faster with them; the IB's rows did not change:
+// docs/performance.md, eleventh session). Debian's kernels give huge pages
+// to anonymous memory only where it is marked so (transparent_hugepage=madvise).
 #include <sys/mman.h>
 
 #include <cstddef>

@@ -15,6 +15,13 @@
 
 namespace vpump {
 
+/// Structures with fewer markers run their IB loops (and the loop
+/// diagnostics over their points) on one thread: an OpenMP
+/// region costs more than the work of a few thousand markers (tank2d's 6070
+/// took 46 ns per marker on 2 threads against 28 on one; vpump_bench). The
+/// results do not depend on the switch.
+inline constexpr std::size_t kParallelMarkers = 16384;
+
 class LoadBalance {
  public:
   using Clock = std::chrono::steady_clock;

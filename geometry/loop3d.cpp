@@ -9,6 +9,7 @@
 
 #include <Eigen/Geometry>
 
+#include "core/balance.hpp"
 #include "core/error.hpp"
 #include "geometry/tank2d.hpp"  // intervals_for
 
@@ -99,7 +100,7 @@ double Loop3D::volume(const Points<3>& X) const {
   // The quads' terms on all threads, their sum in quad order on one.
   const int na = rings, nc = ring_points;
   std::vector<double> term(static_cast<std::size_t>(na) * static_cast<std::size_t>(nc));
-#pragma omp parallel for schedule(static) if (na * nc >= 16384)  // kParallelMarkers (ib/interaction.hpp)
+#pragma omp parallel for schedule(static) if (static_cast<std::size_t>(na * nc) >= kParallelMarkers)
   for (int a = 0; a < na; ++a)
     for (int c = 0; c < nc; ++c) {
       const int a1 = (a + 1) % na, c1 = (c + 1) % nc;

@@ -33,11 +33,6 @@
 
 namespace vpump {
 
-/// Structures with fewer markers run their IB loops on one thread: an OpenMP
-/// region costs more than the work of a few thousand markers (tank2d's 6070
-/// took 46 ns per marker on 2 threads against 28 on one; vpump_bench). The
-/// results do not depend on the switch.
-inline constexpr std::size_t kParallelMarkers = 16384;
 
 /// Four doubles as one vector (GCC's vector extension): a stencil's x row.
 using Row4 = double __attribute__((vector_size(4 * sizeof(double))));

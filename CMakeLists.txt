@@ -24,6 +24,8 @@ find_package(PkgConfig REQUIRED)
 # serial HDF5 explicitly and never lets FindHDF5 pick the h5cc wrapper.
 pkg_check_modules(HDF5 REQUIRED IMPORTED_TARGET hdf5-serial)
 pkg_check_modules(FFTW REQUIRED IMPORTED_TARGET fftw3)
+# FFTW's OpenMP threads (libfftw3-dev ships the library; fftw3.pc does not name it).
+find_library(FFTW_OMP_LIBRARY fftw3_omp REQUIRED HINTS ${FFTW_LIBRARY_DIRS})
 pkg_check_modules(INIH REQUIRED IMPORTED_TARGET inih)
 find_package(CLI11 REQUIRED)
 find_package(nlohmann_json 3 REQUIRED)

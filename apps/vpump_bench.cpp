@@ -35,7 +35,6 @@
 // spec/interface.md: stream_triad_gbs, d2q9.mlups, d2q9.bound_mlups,
 // d3q19.mlups, d3q19.bound_mlups, ib.ns_per_marker, and more).
 #include <benchmark/benchmark.h>
-#include <fftw3.h>
 #include <omp.h>
 #include <sched.h>
 
@@ -293,42 +292,8 @@ struct SpectralCase {
     fluid.half_step(f);
     fluid.full_step(f);
   }
-};
-
-/// The FFTs of one spectral step: 2 stages x (D forward + D inverse), with
-/// plans made as the fluid makes its own, one component per thread.
-template <int D>
-class FftSet {
- public:
-  explicit FftSet(const Grid<D>& grid)
-      : real_(D, std::vector<double>(grid.size(), 1.0)),
-        spec_(D, std::vector<std::complex<double>>(grid.size() / grid.cells[0] * (grid.cells[0] / 2 + 1))) {
-    std::array<int, D> dims{};
-    for (int d = 0; d < D; ++d) dims[d] = grid.cells[D - 1 - d];
-    const unsigned flags = FFTW_ESTIMATE;  // as spectral::Fluid plans (16-byte aligned arrays, SIMD)
-    fwd_ = fftw_plan_dft_r2c(D, dims.data(), real_[0].data(), spectrum(0), flags);
-    inv_ = fftw_plan_dft_c2r(D, dims.data(), spectrum(0), real_[0].data(), flags);
-  }
-  FftSet(const FftSet&) = delete;
-  FftSet& operator=(const FftSet&) = delete;
-  ~FftSet() {
-    fftw_destroy_plan(fwd_);
-    fftw_destroy_plan(inv_);
-  }
-  void run() {
-    for (int stage = 0; stage < 2; ++stage) {
-#pragma omp parallel for schedule(static)
-      for (int d = 0; d < D; ++d) fftw_execute_dft_r2c(fwd_, real_[d].data(), spectrum(d));
-#pragma omp parallel for schedule(static)
-      for (int d = 0; d < D; ++d) fftw_execute_dft_c2r(inv_, spectrum(d), real_[d].data());
-    }
-  }
-
- private:
-  fftw_complex* spectrum(int d) { return reinterpret_cast<fftw_complex*>(spec_[d].data()); }
-  std::vector<std::vector<double>> real_;
-  std::vector<std::vector<std::complex<double>>> spec_;
-  fftw_plan fwd_ = nullptr, inv_ = nullptr;
+  /// The FFTs of one step (2 stages x (D forward + D inverse)), made as the step makes them.
+  void ffts() { fluid.transforms_of_a_step(); }
 };
 
 template <int D>
@@ -341,8 +306,8 @@ void spectral_step(benchmark::State& state, Grid<D> grid) {
 template <int D>
 void spectral_ffts(benchmark::State& state, Grid<D> grid) {
   omp_set_num_threads(static_cast<int>(state.range(0)));
-  FftSet<D> ffts(grid);
-  for (auto _ : state) ffts.run();
+  SpectralCase<D> c(grid);
+  for (auto _ : state) c.ffts();
 }
 
 /// A step and its FFTs by turns in one loop, each timed: their ratio from
@@ -352,14 +317,13 @@ template <int D>
 void spectral_interleaved(benchmark::State& state, Grid<D> grid) {
   omp_set_num_threads(static_cast<int>(state.range(0)));
   SpectralCase<D> c(grid);
-  FftSet<D> ffts(grid);
   double step_s = 0.0, ffts_s = 0.0;
   using clock = std::chrono::steady_clock;
   for (auto _ : state) {
     const auto t0 = clock::now();
     c.step();
     const auto t1 = clock::now();
-    ffts.run();
+    c.ffts();
     const auto t2 = clock::now();
     step_s += std::chrono::duration<double>(t1 - t0).count();
     ffts_s += std::chrono::duration<double>(t2 - t1).count();

@@ -5,6 +5,8 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdint>
+#include <cstring>
 #include <omp.h>
 #include <fmt/format.h>
 #include <numbers>
@@ -16,6 +18,13 @@ namespace vpump::spectral {
 
 namespace {
 using cplx = std::complex<double>;
+
+/// FFTW's threads set up, once per process, before the first plan (FFTW's
+/// manual asks for fftw_init_threads before any other FFTW call).
+bool fftw_threads_ready() {
+  static const bool ready = fftw_init_threads() != 0;
+  return ready;
+}
 
 /// Node loops and periodic neighbours on a halo-free grid, x fastest.
 template <int D>
@@ -271,9 +280,22 @@ template <int D>
 struct Fluid<D>::Plans {
   fftw_plan forward = nullptr;
   fftw_plan inverse = nullptr;
+  // The same transforms on FFTW's own threads, for thread counts that do not
+  // divide D (see threaded_plans): made when first wanted, used only where
+  // they give the serial plans' bits.
+  fftw_plan forward_threaded = nullptr;
+  fftw_plan inverse_threaded = nullptr;
+  int threads = 0;       // what the threaded plans were made for (0: none yet)
+  bool usable = false;   // whether they give the serial plans' bits
+  void drop_threaded() {
+    if (forward_threaded) fftw_destroy_plan(forward_threaded);
+    if (inverse_threaded) fftw_destroy_plan(inverse_threaded);
+    forward_threaded = inverse_threaded = nullptr;
+  }
   ~Plans() {
     if (forward) fftw_destroy_plan(forward);
     if (inverse) fftw_destroy_plan(inverse);
+    drop_threaded();
   }
 };
 
@@ -331,6 +353,7 @@ Fluid<D>::Fluid(const Grid<D>& grid, double rho, double nu, double dt)
   check(pressure_.component(0), "the pressure");
   check(reinterpret_cast<const double*>(phi_hat_.data()), "the pressure spectrum");
   const unsigned flags = FFTW_ESTIMATE;
+  fftw_threads_ready();
   plans_->forward = fftw_plan_dft_r2c(D, dims.data(), real.data(), reinterpret_cast<fftw_complex*>(spec.data()), flags);
   plans_->inverse = fftw_plan_dft_c2r(D, dims.data(), reinterpret_cast<fftw_complex*>(spec.data()), real.data(), flags);
   if (!plans_->forward || !plans_->inverse) throw std::runtime_error("FFTW could not plan the transforms");
@@ -380,7 +403,66 @@ double Fluid<D>::laplacian_symbol(const std::array<int, D>& k) const {
 }
 
 template <int D>
+bool Fluid<D>::threaded_plans() {
+  // One component per thread when the thread count divides D (measured best
+  // for tank2d's 512 x 128 on 2 threads: 0.33 ms per forward and inverse pair
+  // of both components, FFTW's own threads 0.53, as slow as one thread). When
+  // it does not (loop3d's three components on 2 threads), one thread would
+  // idle in the last round; there each transform goes on FFTW's threads
+  // instead (32 x 128 x 64 on 2 threads: 3.4-3.5 ms per set of three pairs
+  // against 4.0-4.2 one per thread; docs/performance.md).
+  const int threads = omp_get_max_threads();
+  if (D % threads == 0) return false;
+  Plans& p = *plans_;
+  if (p.threads == threads) return p.usable;
+  p.drop_threaded();
+  p.threads = threads;
+  p.usable = false;
+  if (!fftw_threads_ready()) return false;
+  std::array<int, D> dims{};
+  for (int d = 0; d < D; ++d) dims[d] = grid_.cells[D - 1 - d];
+  std::vector<double> real(grid_.storage_size()), back(grid_.storage_size()), back_threaded(grid_.storage_size());
+  std::vector<cplx> spec(modes_), spec_threaded(modes_), spec_copy(modes_);
+  fftw_plan_with_nthreads(threads);
+  p.forward_threaded = fftw_plan_dft_r2c(D, dims.data(), real.data(), reinterpret_cast<fftw_complex*>(spec.data()),
+                                         FFTW_ESTIMATE);
+  p.inverse_threaded = fftw_plan_dft_c2r(D, dims.data(), reinterpret_cast<fftw_complex*>(spec.data()), real.data(),
+                                         FFTW_ESTIMATE);
+  fftw_plan_with_nthreads(1);
+  if (!p.forward_threaded || !p.inverse_threaded) {
+    p.drop_threaded();
+    return false;
+  }
+  // Kept only if they give the serial plans' bits, forward and back, on a
+  // field with every mode excited (a different algorithm would round
+  // differently somewhere), so the results never depend on the thread count.
+  std::uint64_t state = 0x9e3779b97f4a7c15ULL;
+  for (double& v : real) {
+    state = state * 6364136223846793005ULL + 1442695040888963407ULL;
+    v = static_cast<double>(state >> 11) * 0x1.0p-53 - 0.5;
+  }
+  auto as_fftw = [](std::vector<cplx>& v) { return reinterpret_cast<fftw_complex*>(v.data()); };
+  fftw_execute_dft_r2c(plans_->forward, real.data(), as_fftw(spec));  // out of place: r2c keeps its input
+  fftw_execute_dft_r2c(p.forward_threaded, real.data(), as_fftw(spec_threaded));
+  bool same = std::memcmp(spec.data(), spec_threaded.data(), modes_ * sizeof(cplx)) == 0;
+  spec_copy = spec;  // c2r overwrites its input
+  fftw_execute_dft_c2r(plans_->inverse, as_fftw(spec_copy), back.data());
+  spec_copy = spec;
+  fftw_execute_dft_c2r(p.inverse_threaded, as_fftw(spec_copy), back_threaded.data());
+  same = same && std::memcmp(back.data(), back_threaded.data(), back.size() * sizeof(double)) == 0;
+  if (!same) p.drop_threaded();
+  p.usable = same;
+  return same;
+}
+
+template <int D>
 void Fluid<D>::forward(const VectorField<D>& in, std::vector<cplx>* out) {
+  if (threaded_plans()) {
+    for (int d = 0; d < D; ++d)
+      fftw_execute_dft_r2c(plans_->forward_threaded, const_cast<double*>(in.component(d)),
+                           reinterpret_cast<fftw_complex*>(out[d].data()));
+    return;
+  }
   // One component per thread: for small grids this beats FFTW's own threads.
 #pragma omp parallel for schedule(static)
   for (int d = 0; d < D; ++d)
@@ -390,9 +472,24 @@ void Fluid<D>::forward(const VectorField<D>& in, std::vector<cplx>* out) {
 
 template <int D>
 void Fluid<D>::inverse_scaled(std::vector<cplx>* in, VectorField<D>& out) {
+  if (threaded_plans()) {
+    for (int d = 0; d < D; ++d)
+      fftw_execute_dft_c2r(plans_->inverse_threaded, reinterpret_cast<fftw_complex*>(in[d].data()), out.component(d));
+    return;
+  }
 #pragma omp parallel for schedule(static)
   for (int d = 0; d < D; ++d)
     fftw_execute_dft_c2r(plans_->inverse, reinterpret_cast<fftw_complex*>(in[d].data()), out.component(d));
+}
+
+template <int D>
+void Fluid<D>::transforms_of_a_step() {
+  // rhs_, rhat_, work_hat_ and u_next_ are scratch between steps (after a
+  // full step rhat_ holds the old modes and u_next_ the old velocity).
+  for (int stage = 0; stage < 2; ++stage) {
+    forward(rhs_, rhat_.data());
+    inverse_scaled(work_hat_.data(), u_next_);
+  }
 }
 
 template <int D>
@@ -585,7 +682,8 @@ const ScalarField<D>& Fluid<D>::pressure() {
     const double scale = phi_scale_ / static_cast<double>(grid_.size());
     std::vector<cplx>& p = work_hat_[0];
     for (std::size_t m = 0; m < modes_; ++m) p[m] = phi_hat_[m] * scale;
-    fftw_execute_dft_c2r(plans_->inverse, reinterpret_cast<fftw_complex*>(p.data()), pressure_.component(0));
+    fftw_execute_dft_c2r(threaded_plans() ? plans_->inverse_threaded : plans_->inverse,
+                         reinterpret_cast<fftw_complex*>(p.data()), pressure_.component(0));
     pressure_valid_ = true;
   }
   return pressure_;

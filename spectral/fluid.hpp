@@ -86,6 +86,14 @@ class Fluid {
   /// access and stays as its test oracle. Same terms in the same order.
   void advection(const VectorField<D>& u, VectorField<D>& out) const;
   void advection_reference(const VectorField<D>& u, VectorField<D>& out) const;
+  /// The 4 D transforms a step makes (2 stages, D forward and D inverse),
+  /// made as a step makes them, on the fluid's scratch arrays only: what
+  /// vpump_bench times the step against. The state is left as it was.
+  void transforms_of_a_step();
+  /// Whether the transforms go on FFTW's threads at the current thread count
+  /// (it does not divide D, and such plans give the serial plans' bits);
+  /// makes the plans when first asked at a count. Call outside parallel regions.
+  bool threaded_plans();
 
  private:
   struct Plans;

@@ -312,3 +312,26 @@ TEST(SpectralFluid3D, StepGivesTheSameBitsOnBothThreadingPaths) {
   EXPECT_EQ(one, stepped_velocity<3>(cells, 3));   // by component, one each
   EXPECT_GT(*std::max_element(one.begin(), one.end()), 0.5);
 }
+
+TEST(SpectralFluid3D, TransformsOnFftwThreadsGiveTheSameBits) {
+  // Three components on two threads: each transform on FFTW's threads, kept
+  // only if they round as the serial plans do. On a grid of the loop3d
+  // model's shape, the step is bitwise the one-thread step, and the threaded
+  // plans are the ones used.
+  const std::array<int, 3> cells{32, 64, 32};
+  const auto one = stepped_velocity<3>(cells, 1);
+  EXPECT_EQ(one, stepped_velocity<3>(cells, 2));
+  EXPECT_GT(*std::max_element(one.begin(), one.end()), 0.5);
+  Grid<3> g;
+  g.cells = cells;
+  g.h = 0.1;
+  spectral::Fluid<3> fluid(g, 1.0, 0.05, 1e-3);
+  const int before = omp_get_max_threads();
+  omp_set_num_threads(1);
+  EXPECT_FALSE(fluid.threaded_plans());  // one thread divides 3: one component at a time
+  omp_set_num_threads(2);
+  EXPECT_TRUE(fluid.threaded_plans());
+  omp_set_num_threads(3);
+  EXPECT_FALSE(fluid.threaded_plans());  // three threads: one component each
+  omp_set_num_threads(before);
+}

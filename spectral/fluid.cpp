@@ -604,7 +604,9 @@ void Fluid<D>::advance(const VectorField<D>& advecting, const VectorField<D>& fo
       fftw_execute_dft_r2c(plans_->forward, rhs_.component(a), reinterpret_cast<fftw_complex*>(rhat[a].data()));
     }
   } else {
-    // A thread count that does not divide D: every pass parallel over rows.
+    // A thread count that does not divide D: every pass parallel over rows,
+    // and each transform on FFTW's threads where they give the same bits
+    // (threaded_plans), else one component per thread.
     advect_into(advecting, rhs_of);
     forward(rhs_, rhat.data());
   }

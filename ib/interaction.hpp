@@ -33,7 +33,6 @@
 
 namespace vpump {
 
-
 /// Four doubles as one vector (GCC's vector extension): a stencil's x row.
 using Row4 = double __attribute__((vector_size(4 * sizeof(double))));
 inline Row4 load_row(const double* p) {

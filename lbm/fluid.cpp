@@ -296,28 +296,36 @@ inline __attribute__((always_inline)) int x_at(const Grid<D>& grid, int i, int d
 
 /// Population q of the vector block at i of a row of whole blocks, read dx
 /// nodes along x in `row` (its x = 0): a shifted load as two aligned loads
-/// rotated into one (core/simd.hpp; the neighbouring block across the
-/// periodic edge at the row's ends), instead of one load across two lines.
+/// rotated into one (core/simd.hpp), instead of one load across two lines.
+/// before, after: the blocks next to i (across the periodic edge at the
+/// row's ends).
+template <class L, int q, class T, class S>
+inline __attribute__((always_inline)) T load_rotated_from(const S* row, int i, int dx, int before, int after) {
+  if (dx < 0) return node::rotate_in_last(load_population<L, q, T>(row + i), load_population<L, q, T>(row + before));
+  if (dx > 0) return node::rotate_in_first(load_population<L, q, T>(row + i), load_population<L, q, T>(row + after));
+  return load_population<L, q, T>(row + i);
+}
+
+/// The same for a block anywhere in the row.
 template <class L, int q, class T, class S>
 inline __attribute__((always_inline)) T load_rotated(const Grid<L::D>& grid, const S* row, int i, int dx) {
   constexpr int W = node::kLanes<T>;
   const int nx = grid.cells[0];
-  if (dx < 0) return node::rotate_in_last(load_population<L, q, T>(row + i),
-                                          load_population<L, q, T>(row + (i == 0 ? nx - W : i - W)));
-  if (dx > 0) return node::rotate_in_first(load_population<L, q, T>(row + i),
-                                           load_population<L, q, T>(row + (i == nx - W ? 0 : i + W)));
-  return load_population<L, q, T>(row + i);
+  return load_rotated_from<L, q, T>(row, i, dx, i == 0 ? nx - W : i - W, i == nx - W ? 0 : i + W);
 }
 
 /// The start of both sweeps for the block of nodes at i (T = double or a
 /// vector): its post-streaming populations, read from in[q] shifted by dx(q)
 /// in x, its force, and their moments.
-template <class L, class T, bool rotated = false, class In, class Dx>
+template <class L, class T, bool rotated = false, bool first = false, bool last = false, class In, class Dx>
 inline __attribute__((always_inline)) void load_block(const Grid<L::D>& grid, const In& in, Dx dx,
                                                       const std::array<double*, 3>& force, std::size_t base, int i,
                                                       std::array<T, L::Q>& fq, node::Moments<T>& m) {
   node::unroll<L::Q>([&](auto q) {
-    if constexpr (rotated) fq[q] = load_rotated<L, q, T>(grid, in[q], i, dx(q));
+    // The odd sweep's blocks know whether they are the row's first or last.
+    constexpr int W = node::kLanes<T>;
+    if constexpr (rotated)
+      fq[q] = load_rotated_from<L, q, T>(in[q], i, dx(q), first ? grid.cells[0] - W : i - W, last ? 0 : i + W);
     else fq[q] = load_population<L, q, T>(in[q] + x_at<T>(grid, i, dx(q)));
   });
   std::array<T, 3> F{};
@@ -378,21 +386,22 @@ inline __attribute__((always_inline)) void Fluid<L>::aa_row(const C& collision, 
   });
 }
 
-// The odd sweep of a row of whole blocks, with aligned stores. Node x writes
-// population q to x + c_qx, so a block's populations with c_qx = +-1 land one
-// node off the block, and each such store would straddle two lines. Here
-// each is kept until the neighbouring block is done and the aligned block of
-// destinations is stored from the two (rotated, core/simd.hpp): c_qx = +1
-// fills [i, i + W) from the block before's last lane and this block's first
-// W - 1, c_qx = -1 fills [i - W, i) from the block before's last W - 1 and this
-// block's first lane. The row's ends take what is left: the one lane that
-// wraps across the periodic edge alone, and the other W - 1 of the first (c =
-// +1) or the last block (c = -1) together. Every destination is written once,
-// after its owner node (the only one that reads it, in the AA pattern) has
-// read it, so the values are walk_row's, bit for bit. The loads one node off
-// go the same way (load_rotated): two aligned loads, the block's and its
-// neighbour's, rotated into one; out of cache the neighbour's load also
-// fetches the next line early (D3Q19 256x128x128 sweep 22% faster).
+// The odd sweep of a row of whole blocks. Node x writes population q to
+// x + c_qx, so a block's populations with c_qx = +-1 land one node off the
+// block: each is stored as one block one node off (a store across two lines),
+// and at the row's ends the lane that wraps across the periodic edge apart.
+// Every destination is written once, after its owner node (the only one that
+// reads it, in the AA pattern) has read it, so the values are walk_row's, bit
+// for bit, in any order of the blocks. The loads one node off are two aligned
+// loads, the block's and its neighbour's, rotated into one (load_rotated_from):
+// out of cache the neighbour's load also fetches the next line early (D3Q19
+// 256x128x128 sweep 22% faster than loads across two lines, eighth session).
+// The stores were made aligned the same way until the thirteenth session (each
+// kept until the next block was done, and rotated in): that held ten more
+// vectors in registers and cost ten more rotations per block, and the stores
+// across two lines made the D3Q19 odd sweep out of cache 8-15% faster
+// (docs/performance.md). The row's first and last blocks are made apart, so
+// that the interior's loop has no tests.
 template <class L>
 template <class S, class C>
 inline __attribute__((always_inline)) void Fluid<L>::aligned_odd_row(const C& collision, const std::array<S*, Q>& in,
@@ -403,35 +412,41 @@ inline __attribute__((always_inline)) void Fluid<L>::aligned_odd_row(const C& co
   using T = node::VecW<W>;
   const int nx = grid_.cells[0];
   constexpr auto dx_in = [](int q) { return -L::c[q][0]; };
-  std::array<T, Q> prev{};
   auto store_lanes = [&]<int q>(S* p, const T& v, int from, int count) __attribute__((always_inline)) {
     S lanes[W];
     store_population<L, q>(lanes, v);
     for (int l = 0; l < count; ++l) p[l] = lanes[from + l];
   };
-  for (int i = 0; i < nx; i += W) {
+  auto block = [&]<bool first, bool last>(int i) __attribute__((always_inline)) {
     std::array<T, Q> fq;
     node::Moments<T> m;
-    load_block<L, T, true>(grid_, in, dx_in, force, base, i, fq, m);
+    load_block<L, T, true, first, last>(grid_, in, dx_in, force, base, i, fq, m);
     collision.template apply<L>(fq, m);
-    const bool first = i == 0, last = i == nx - W;
-    node::unroll<Q>([&](auto q) {
+    node::unroll<Q>([&](auto q) __attribute__((always_inline)) {
       constexpr int c = L::c[q][0];
       S* o = out[q];
       if constexpr (c == 0) {
         store_population<L, q>(o + i, fq[q]);
       } else if constexpr (c == 1) {
-        if (first) store_lanes.template operator()<q>(o + 1, fq[q], 0, W - 1);
-        else store_population<L, q>(o + i, node::rotate_in_last(fq[q], prev[q]));
-        if (last) store_lanes.template operator()<q>(o, fq[q], W - 1, 1);
+        if constexpr (last) {
+          store_lanes.template operator()<q>(o + i + 1, fq[q], 0, W - 1);
+          store_lanes.template operator()<q>(o, fq[q], W - 1, 1);
+        } else store_population<L, q>(o + i + 1, fq[q]);
       } else {
-        if (first) store_lanes.template operator()<q>(o + nx - 1, fq[q], 0, 1);
-        else store_population<L, q>(o + i - W, node::rotate_in_first(prev[q], fq[q]));
-        if (last) store_lanes.template operator()<q>(o + nx - W, fq[q], 1, W - 1);
+        if constexpr (first) {
+          store_lanes.template operator()<q>(o + nx - 1, fq[q], 0, 1);
+          store_lanes.template operator()<q>(o + i, fq[q], 1, W - 1);
+        } else store_population<L, q>(o + i - 1, fq[q]);
       }
-      if constexpr (c != 0) prev[q] = fq[q];
     });
+  };
+  if (nx == W) {
+    block.template operator()<true, true>(0);
+    return;
   }
+  block.template operator()<true, false>(0);
+  for (int i = W; i < nx - W; i += W) block.template operator()<false, false>(i);
+  block.template operator()<false, true>(nx - W);
 }
 
 template <class L>

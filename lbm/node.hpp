@@ -110,16 +110,62 @@ struct Moments {
   std::array<T, 3> F{};
 };
 
+/// A set of velocities, in increasing q: the terms of one lattice sum.
+struct Terms {
+  std::array<int, 27> q{};
+  int n = 0;
+};
+
+/// The q with c_qa c_qb = sign (b < 0: with c_qa = sign).
+template <class L>
+constexpr Terms terms_with(int a, int b, int sign) {
+  Terms t;
+  for (int q = 0; q < L::Q; ++q)
+    if (L::c[q][a] * (b < 0 ? 1 : L::c[q][b]) == sign) t.q[t.n++] = q;
+  return t;
+}
+
+/// sum of f[q] over the terms [lo, hi) of t, as a balanced tree of adds.
+/// Until the thirteenth session a node's lattice sums were chains of up to 18
+/// dependent adds in q order, each from zero; a tree's depth is log2 of its
+/// terms, and the sums over c_qa = +1 and -1 (axis_sums) serve the momentum,
+/// P_aa and rho together, so the node code makes about half the adds it did,
+/// with a shorter critical path (docs/performance.md). The order of the adds
+/// is not the reference kernel's: the two agree to rounding.
+template <Terms t, int lo = 0, int hi = t.n, class T, std::size_t Q>
+inline __attribute__((always_inline)) T tree_sum(const std::array<T, Q>& f) {
+  static_assert(hi > lo);
+  if constexpr (hi - lo == 1) {
+    return f[t.q[lo]];
+  } else {
+    constexpr int mid = lo + (hi - lo) / 2;
+    return tree_sum<t, lo, mid>(f) + tree_sum<t, mid, hi>(f);
+  }
+}
+
+/// The sums over the velocities with c_qa = +1 and with c_qa = -1: the
+/// momentum's component a is their difference, P_aa = sum c_qa^2 f_q their sum.
+template <class L, int a, class T>
+inline __attribute__((always_inline)) void axis_sums(const std::array<T, L::Q>& f, T& plus, T& minus) {
+  plus = tree_sum<terms_with<L>(a, -1, 1)>(f);
+  minus = tree_sum<terms_with<L>(a, -1, -1)>(f);
+}
+
 /// rho and the Guo velocity (sum f c + F/2) / rho of one set of populations.
+/// rho = P_xx + the sum over c_qx = 0 (the same adds as Regularized's P_xx,
+/// which the compiler shares).
 template <class L, class T>
 inline __attribute__((always_inline)) void moments(const std::array<T, L::Q>& f, const std::array<T, 3>& F,
                                                   Moments<T>& m) {
-  m.rho = T{};
   std::array<T, 3> mom{};
-  unroll<L::Q>([&](auto q) {
-    m.rho += f[q];
-    unroll<L::D>([&](auto a) { add_scaled<L::c[q][a]>(mom[a], f[q]); });
+  T pxx{};
+  unroll<L::D>([&](auto a) __attribute__((always_inline)) {
+    T plus, minus;
+    axis_sums<L, a>(f, plus, minus);
+    mom[a] = plus - minus;
+    if constexpr (a == 0) pxx = plus + minus;
   });
+  m.rho = pxx + tree_sum<terms_with<L>(0, -1, 0)>(f);
   m.F = F;
   for (int d = 0; d < L::D; ++d) m.u[d] = (mom[d] + 0.5 * F[d]) / m.rho;
 }
@@ -235,42 +281,70 @@ struct Regularized {
   template <class L, class T>
   inline __attribute__((always_inline)) void apply(std::array<T, L::Q>& f, const Moments<T>& m) const {
     constexpr int D = L::D;
+    // P = sum c c f: the diagonal from axis_sums (as in moments), the
+    // off-diagonal as the sum over c_qa c_qb = +1 less that over -1.
     std::array<T, 6> P{};
-    unroll<L::Q>([&](auto q) {
-      unroll<D>([&](auto a) {
-        unroll<D - a>([&](auto bb) {
-          constexpr int b = a + bb;
-          add_scaled<L::c[q][a] * L::c[q][b]>(P[sym_slot(a, b)], f[q]);
-        });
+    unroll<D>([&](auto a) __attribute__((always_inline)) {
+      T plus, minus;
+      axis_sums<L, a>(f, plus, minus);
+      P[sym_slot(a, a)] = plus + minus;
+      unroll<D - a - 1>([&](auto bb) __attribute__((always_inline)) {
+        constexpr int b = a + 1 + bb;
+        P[sym_slot(a, b)] = tree_sum<terms_with<L>(a, b, 1)>(f) - tree_sum<terms_with<L>(a, b, -1)>(f);
       });
     });
-    const double keep = 1.0 - 1.0 / tau;
+    // A = rho u u + keep Pi + (u F + F u) / 2 with Pi as above, gathered by
+    // term: omega rho u u + keep P + (1 - omega / 2)(u F + F u) - keep cs2 rho I.
+    const double omega = 1.0 / tau, keep = 1.0 - omega, source = 1.0 - 0.5 * omega;
+    const T iso = (keep * L::cs2) * m.rho;
     std::array<T, 6> A{};
     std::array<T, 3> B{};
-    T trace{};
-    unroll<D>([&](auto a) {
+    unroll<D>([&](auto a) __attribute__((always_inline)) {
       B[a] = m.rho * m.u[a] + 0.5 * m.F[a];
-      unroll<D - a>([&](auto bb) {
+      unroll<D - a>([&](auto bb) __attribute__((always_inline)) {
         constexpr int b = a + bb;
         const T ruu = m.rho * m.u[a] * m.u[b];
         const T uf = m.u[a] * m.F[b] + m.F[a] * m.u[b];
-        T pi = P[sym_slot(a, b)] - ruu + 0.5 * uf;
-        if constexpr (a == b) pi -= L::cs2 * m.rho;
-        A[sym_slot(a, b)] = ruu + keep * pi + 0.5 * uf;
-        if constexpr (a == b) trace += A[sym_slot(a, b)];
+        A[sym_slot(a, b)] = (omega * ruu + keep * P[sym_slot(a, b)]) + source * uf;
+        if constexpr (a == b) A[sym_slot(a, b)] -= iso;
       });
     });
-    double_off_diagonal<D>(A);
+    T trace = A[sym_slot(0, 0)];
+    unroll<D - 1>([&](auto a) __attribute__((always_inline)) { trace += A[sym_slot(a + 1, a + 1)]; });
     const T t = m.rho - 4.5 * L::cs2 * trace;  // rho + 4.5 Q_0 : A, and the isotropic part of every Q_q : A
-    unroll<L::Q>([&](auto q) {
+    // f_q = w_q (t + 4.5 c_q.A.c_q) + 3 w_q c_q.B, pair by pair: an axis
+    // velocity along a has c.A.c = A_aa; a diagonal one in the plane (a, b)
+    // A_aa + A_bb + 2 s A_ab, s = c_qa c_qb, and c.B = c_qa (B_a + s B_b). The
+    // sums t + 4.5 A_aa and t + 4.5 (A_aa + A_bb) are made once and shared
+    // (the compiler keeps one of each).
+    auto h = [&](int a) __attribute__((always_inline)) { return 4.5 * A[sym_slot(a, a)]; };
+    unroll<L::Q>([&](auto q) __attribute__((always_inline)) {
       constexpr int o = L::opp[q];
       if constexpr (q == 0) {
         f[0] = L::w[0] * t;
       } else if constexpr (q < o) {
-        T even, odd;
-        hermite_parts<L, q>(A, B, t, even, odd);
-        f[q] = even + odd;
-        f[o] = even - odd;
+        constexpr int qi = decltype(q)::value;
+        constexpr auto axes = [] {
+          std::array<int, 2> ab{-1, -1};
+          for (int d = 0, n = 0; d < 3; ++d)
+            if (L::c[qi][d] != 0) ab[n++] = d;
+          return ab;
+        }();
+        constexpr int a = axes[0], b = axes[1];
+        constexpr int ca = L::c[q][a];
+        T even, sigma;
+        if constexpr (b < 0) {
+          even = L::w[q] * (t + h(a));
+          sigma = B[a];
+        } else {
+          constexpr int sign = ca * L::c[q][b];
+          const T g = (t + h(a)) + h(b), k = 9.0 * A[sym_slot(a, b)];
+          even = L::w[q] * (sign > 0 ? g + k : g - k);
+          sigma = sign > 0 ? B[a] + B[b] : B[a] - B[b];
+        }
+        const T odd = (3.0 * L::w[q]) * sigma;
+        f[q] = ca > 0 ? even + odd : even - odd;
+        f[o] = ca > 0 ? even - odd : even + odd;
       }
     });
   }

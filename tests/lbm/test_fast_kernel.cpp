@@ -102,9 +102,10 @@ class FastKernel : public ::testing::TestWithParam<CollisionKind> {};
 // Two kinds of rows (lbm/fluid.cpp, walk_row): a length that is not a whole
 // number of the sweep's 8-node vectors (node 0 alone, blocks of 8 and 4,
 // single nodes: 19, 11, 12) and whole vectors, with wrap blocks at both ends
-// (24 = 3 x 8; 16 = 2 x 8, wrap blocks only).
+// (24 = 3 x 8; 16 = 2 x 8, wrap blocks only; 8, one block that is the row's
+// first and last: the odd sweep makes these three kinds of block apart).
 TEST_P(FastKernel, MatchesTheReferenceKernelD2Q9) {
-  for (int nx : {19, 24}) {
+  for (int nx : {19, 24, 16, 8}) {
     Grid<2> g;
     g.cells = {nx, 13};
     expect_same_as_reference<D2Q9>(g, GetParam(), 40);
@@ -113,7 +114,7 @@ TEST_P(FastKernel, MatchesTheReferenceKernelD2Q9) {
 }
 
 TEST_P(FastKernel, MatchesTheReferenceKernelD3Q19) {
-  for (int nx : {11, 12, 24, 16}) {
+  for (int nx : {11, 12, 24, 16, 8}) {
     Grid<3> g;
     g.cells = {nx, 7, 6};
     expect_same_as_reference<D3Q19>(g, GetParam(), 40);

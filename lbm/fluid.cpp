@@ -386,22 +386,27 @@ inline __attribute__((always_inline)) void Fluid<L>::aa_row(const C& collision, 
   });
 }
 
-// The odd sweep of a row of whole blocks. Node x writes population q to
-// x + c_qx, so a block's populations with c_qx = +-1 land one node off the
-// block: each is stored as one block one node off (a store across two lines),
-// and at the row's ends the lane that wraps across the periodic edge apart.
-// Every destination is written once, after its owner node (the only one that
-// reads it, in the AA pattern) has read it, so the values are walk_row's, bit
-// for bit, in any order of the blocks. The loads one node off are two aligned
-// loads, the block's and its neighbour's, rotated into one (load_rotated_from):
-// out of cache the neighbour's load also fetches the next line early (D3Q19
-// 256x128x128 sweep 22% faster than loads across two lines, eighth session).
-// The stores were made aligned the same way until the thirteenth session (each
-// kept until the next block was done, and rotated in): that held ten more
-// vectors in registers and cost ten more rotations per block, and the stores
-// across two lines made the D3Q19 odd sweep out of cache 8-15% faster
-// (docs/performance.md). The row's first and last blocks are made apart, so
-// that the interior's loop has no tests.
+// The odd sweep of a row of whole blocks, with aligned stores. Node x writes
+// population q to x + c_qx, so a block's populations with c_qx = +-1 land one
+// node off the block, and each such store would straddle two lines. Here
+// each is kept until the neighbouring block is done and the aligned block of
+// destinations is stored from the two (rotated, core/simd.hpp): c_qx = +1
+// fills [i, i + W) from the block before's last lane and this block's first
+// W - 1, c_qx = -1 fills [i - W, i) from the block before's last W - 1 and this
+// block's first lane. The row's ends take what is left: the one lane that
+// wraps across the periodic edge alone, and the other W - 1 of the first (c =
+// +1) or the last block (c = -1) together. Every destination is written once,
+// after its owner node (the only one that reads it, in the AA pattern) has
+// read it, so the values are walk_row's, bit for bit. The loads one node off
+// go the same way (load_rotated): two aligned loads, the block's and its
+// neighbour's, rotated into one; out of cache the neighbour's load also
+// fetches the next line early (D3Q19 256x128x128 sweep 22% faster). The
+// row's first and last blocks are made apart, so that the interior's loop has
+// no tests (thirteenth session: with the node code's shorter critical path,
+// D2Q9's odd sweep in cache 12-18% faster than with them). Stores across two
+// lines instead of the rotated ones were tried (docs/performance.md): the
+// next block's aligned loads then overlap them, and D2Q9's odd sweep in cache
+// ran at half the speed.
 template <class L>
 template <class S, class C>
 inline __attribute__((always_inline)) void Fluid<L>::aligned_odd_row(const C& collision, const std::array<S*, Q>& in,
@@ -412,6 +417,7 @@ inline __attribute__((always_inline)) void Fluid<L>::aligned_odd_row(const C& co
   using T = node::VecW<W>;
   const int nx = grid_.cells[0];
   constexpr auto dx_in = [](int q) { return -L::c[q][0]; };
+  std::array<T, Q> prev{};
   auto store_lanes = [&]<int q>(S* p, const T& v, int from, int count) __attribute__((always_inline)) {
     S lanes[W];
     store_population<L, q>(lanes, v);
@@ -428,16 +434,15 @@ inline __attribute__((always_inline)) void Fluid<L>::aligned_odd_row(const C& co
       if constexpr (c == 0) {
         store_population<L, q>(o + i, fq[q]);
       } else if constexpr (c == 1) {
-        if constexpr (last) {
-          store_lanes.template operator()<q>(o + i + 1, fq[q], 0, W - 1);
-          store_lanes.template operator()<q>(o, fq[q], W - 1, 1);
-        } else store_population<L, q>(o + i + 1, fq[q]);
+        if constexpr (first) store_lanes.template operator()<q>(o + 1, fq[q], 0, W - 1);
+        else store_population<L, q>(o + i, node::rotate_in_last(fq[q], prev[q]));
+        if constexpr (last) store_lanes.template operator()<q>(o, fq[q], W - 1, 1);
       } else {
-        if constexpr (first) {
-          store_lanes.template operator()<q>(o + nx - 1, fq[q], 0, 1);
-          store_lanes.template operator()<q>(o + i, fq[q], 1, W - 1);
-        } else store_population<L, q>(o + i - 1, fq[q]);
+        if constexpr (first) store_lanes.template operator()<q>(o + nx - 1, fq[q], 0, 1);
+        else store_population<L, q>(o + i - W, node::rotate_in_first(prev[q], fq[q]));
+        if constexpr (last) store_lanes.template operator()<q>(o + nx - W, fq[q], 1, W - 1);
       }
+      if constexpr (c != 0 && !last) prev[q] = fq[q];
     });
   };
   if (nx == W) {

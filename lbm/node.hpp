@@ -129,8 +129,8 @@ constexpr Terms terms_with(int a, int b, int sign) {
 /// Until the thirteenth session a node's lattice sums were chains of up to 18
 /// dependent adds in q order, each from zero; a tree's depth is log2 of its
 /// terms, and the sums over c_qa = +1 and -1 (axis_sums) serve the momentum,
-/// P_aa and rho together, so the node code makes about half the adds it did,
-/// with a shorter critical path (docs/performance.md). The order of the adds
+/// P_aa and rho together: about half the adds the sums took, and a shorter
+/// critical path (docs/performance.md). The order of the adds
 /// is not the reference kernel's: the two agree to rounding.
 template <Terms t, int lo = 0, int hi = t.n, class T, std::size_t Q>
 inline __attribute__((always_inline)) T tree_sum(const std::array<T, Q>& f) {

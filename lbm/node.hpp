@@ -80,29 +80,6 @@ inline __attribute__((always_inline)) void unroll(Body&& body) {
   }(std::make_integer_sequence<int, N>{});
 }
 
-/// acc += c * x for an integer lattice factor c known at compile time.
-template <int c, class T>
-inline __attribute__((always_inline)) void add_scaled(T& acc, const T& x) {
-  static_assert(c >= -1 && c <= 1);
-  if constexpr (c == 1) acc += x;
-  else if constexpr (c == -1) acc -= x;
-}
-
-/// sum_a c_qa v_a over the D components, in the reference's order, zero terms dropped.
-template <class L, int q, class T>
-inline __attribute__((always_inline)) void dot_c(const std::array<T, 3>& v, T& s) {
-  s = T{};
-  bool first = true;
-  unroll<L::D>([&](auto a) {
-    constexpr int c = L::c[q][a];
-    if constexpr (c != 0) {
-      if (first) s = c == 1 ? v[a] : -v[a];
-      else add_scaled<c>(s, v[a]);
-      first = false;
-    }
-  });
-}
-
 template <class T>
 struct Moments {
   T rho{};
@@ -173,30 +150,42 @@ inline __attribute__((always_inline)) void moments(const std::array<T, L::Q>& f,
 /// Symmetric tensors packed, a <= b: (0,0) (0,1) (0,2) (1,1) (1,2) (2,2).
 constexpr int sym_slot(int a, int b) { return a * 3 - a * (a - 1) / 2 + (b - a); }
 
-/// The off-diagonal entries of A enter c.A.c twice: doubled once per node.
-template <int D, class T>
-inline __attribute__((always_inline)) void double_off_diagonal(std::array<T, 6>& A) {
-  unroll<D>([&](auto a) {
-    unroll<D - a - 1>([&](auto bb) { A[sym_slot(a, a + 1 + bb)] *= 2.0; });
+/// The Hermite parts of every pair q < opp(q) of velocities, handed to
+/// body(q, even, odd): even = w_q (t + 4.5 c_q.A.c_q), odd = 3 w_q c_q.B, so
+/// that f_q takes even + odd and f_opp(q) even - odd (A symmetric, packed).
+/// An axis velocity along a has c.A.c = A_aa; a diagonal one in the plane
+/// (a, b) A_aa + A_bb + 2 s A_ab, s = c_qa c_qb, and c.B = c_qa (B_a + s B_b).
+/// The sums t + 4.5 A_aa and t + 4.5 A_aa + 4.5 A_bb are shared by the pairs
+/// that need them (the compiler keeps one of each), and the sign of c_qa is
+/// a negation.
+template <class L, class T, class Body>
+inline __attribute__((always_inline)) void hermite_pairs(const std::array<T, 6>& A, const std::array<T, 3>& B,
+                                                         const T& t, Body&& body) {
+  auto h = [&](int a) __attribute__((always_inline)) { return 4.5 * A[sym_slot(a, a)]; };
+  unroll<L::Q>([&](auto q) __attribute__((always_inline)) {
+    if constexpr (q > 0 && q < L::opp[q]) {
+      constexpr int qi = decltype(q)::value;
+      constexpr auto axes = [] {
+        std::array<int, 2> ab{-1, -1};
+        for (int d = 0, n = 0; d < 3; ++d)
+          if (L::c[qi][d] != 0) ab[n++] = d;
+        return ab;
+      }();
+      constexpr int a = axes[0], b = axes[1];
+      T even, sigma;
+      if constexpr (b < 0) {
+        even = L::w[q] * (t + h(a));
+        sigma = B[a];
+      } else {
+        constexpr int sign = L::c[q][a] * L::c[q][b];
+        const T g = (t + h(a)) + h(b), k = 9.0 * A[sym_slot(a, b)];
+        even = L::w[q] * (sign > 0 ? g + k : g - k);
+        sigma = sign > 0 ? B[a] + B[b] : B[a] - B[b];
+      }
+      const T odd = (3.0 * L::w[q]) * sigma;
+      body(q, even, L::c[q][a] > 0 ? odd : -odd);
+    }
   });
-}
-
-/// The Hermite parts of velocity q (q < opp(q)): even = w (t + 4.5 c.A.c) and
-/// odd = 3 w c.B, shared by the pair q, opp(q) (A with doubled off-diagonals).
-template <class L, int q, class T>
-inline __attribute__((always_inline)) void hermite_parts(const std::array<T, 6>& A, const std::array<T, 3>& B,
-                                                         const T& t, T& even, T& odd) {
-  T cac{};
-  unroll<L::D>([&](auto a) {
-    unroll<L::D - a>([&](auto bb) {
-      constexpr int b = a + bb;
-      add_scaled<L::c[q][a] * L::c[q][b]>(cac, A[sym_slot(a, b)]);
-    });
-  });
-  T cb;
-  dot_c<L, q>(B, cb);
-  even = L::w[q] * (t + 4.5 * cac);
-  odd = (3.0 * L::w[q]) * cb;
 }
 
 /// BGK and TRT in the Hermite form of the regularised policy below: the
@@ -226,20 +215,14 @@ inline __attribute__((always_inline)) void two_rate(std::array<T, L::Q>& f, cons
       if constexpr (a == b) trace += A[sym_slot(a, b)];
     });
   });
-  double_off_diagonal<D>(A);
   const T t = wp * m.rho - 4.5 * L::cs2 * trace;
   const double keep_p = 1.0 - wp, keep_m = 1.0 - wm;
-  unroll<L::Q>([&](auto q) {
+  f[0] = keep_p * f[0] + L::w[0] * t;
+  hermite_pairs<L>(A, B, t, [&](auto q, const T& even, const T& odd) __attribute__((always_inline)) {
     constexpr int o = L::opp[q];
-    if constexpr (q == 0) {
-      f[0] = keep_p * f[0] + L::w[0] * t;
-    } else if constexpr (q < o) {
-      T even, odd;
-      hermite_parts<L, q>(A, B, t, even, odd);
-      const T fp = keep_p * (0.5 * (f[q] + f[o])), fm = keep_m * (0.5 * (f[q] - f[o]));
-      f[q] = (fp + fm) + (even + odd);
-      f[o] = (fp - fm) + (even - odd);
-    }
+    const T fp = keep_p * (0.5 * (f[q] + f[o])), fm = keep_m * (0.5 * (f[q] - f[o]));
+    f[q] = (fp + fm) + (even + odd);
+    f[o] = (fp - fm) + (even - odd);
   });
 }
 
@@ -312,40 +295,10 @@ struct Regularized {
     T trace = A[sym_slot(0, 0)];
     unroll<D - 1>([&](auto a) __attribute__((always_inline)) { trace += A[sym_slot(a + 1, a + 1)]; });
     const T t = m.rho - 4.5 * L::cs2 * trace;  // rho + 4.5 Q_0 : A, and the isotropic part of every Q_q : A
-    // f_q = w_q (t + 4.5 c_q.A.c_q) + 3 w_q c_q.B, pair by pair: an axis
-    // velocity along a has c.A.c = A_aa; a diagonal one in the plane (a, b)
-    // A_aa + A_bb + 2 s A_ab, s = c_qa c_qb, and c.B = c_qa (B_a + s B_b). The
-    // sums t + 4.5 A_aa and t + 4.5 (A_aa + A_bb) are made once and shared
-    // (the compiler keeps one of each).
-    auto h = [&](int a) __attribute__((always_inline)) { return 4.5 * A[sym_slot(a, a)]; };
-    unroll<L::Q>([&](auto q) __attribute__((always_inline)) {
-      constexpr int o = L::opp[q];
-      if constexpr (q == 0) {
-        f[0] = L::w[0] * t;
-      } else if constexpr (q < o) {
-        constexpr int qi = decltype(q)::value;
-        constexpr auto axes = [] {
-          std::array<int, 2> ab{-1, -1};
-          for (int d = 0, n = 0; d < 3; ++d)
-            if (L::c[qi][d] != 0) ab[n++] = d;
-          return ab;
-        }();
-        constexpr int a = axes[0], b = axes[1];
-        constexpr int ca = L::c[q][a];
-        T even, sigma;
-        if constexpr (b < 0) {
-          even = L::w[q] * (t + h(a));
-          sigma = B[a];
-        } else {
-          constexpr int sign = ca * L::c[q][b];
-          const T g = (t + h(a)) + h(b), k = 9.0 * A[sym_slot(a, b)];
-          even = L::w[q] * (sign > 0 ? g + k : g - k);
-          sigma = sign > 0 ? B[a] + B[b] : B[a] - B[b];
-        }
-        const T odd = (3.0 * L::w[q]) * sigma;
-        f[q] = ca > 0 ? even + odd : even - odd;
-        f[o] = ca > 0 ? even - odd : even + odd;
-      }
+    f[0] = L::w[0] * t;
+    hermite_pairs<L>(A, B, t, [&](auto q, const T& even, const T& odd) __attribute__((always_inline)) {
+      f[q] = even + odd;
+      f[L::opp[q]] = even - odd;
     });
   }
 };

@@ -6,15 +6,31 @@
 
 #include <iostream>
 
+#include "apps/schema.hpp"
 #include "core/error.hpp"
 
 namespace vpump {
+
+namespace {
+/// The schema as a Markdown table (key, default, meaning): docs/configuration.md holds this output.
+void list_keys(std::ostream& out) {
+  auto cell = [](const std::string& text) {
+    std::string escaped;
+    for (char ch : text) escaped += ch == '|' ? std::string("\\|") : std::string(1, ch);
+    return escaped;
+  };
+  out << "| key | default | meaning |\n|---|---|---|\n";
+  for (const KeySpec& k : vpump_schema().keys())
+    out << "| `" << k.key << "` | `" << cell(k.default_value) << "` | " << cell(k.description) << " |\n";
+}
+}  // namespace
 
 int run_main(const std::string& program, const std::string& description, int argc, char** argv,
              const std::function<int(const RunOptions&)>& run) {
   RunOptions opt;
   CLI::App app{description, program};
-  app.add_option("config", opt.config, "the INI configuration")->required();
+  bool keys = false;
+  app.add_option("config", opt.config, "the INI configuration (required unless --list-keys)");
   app.add_option("--set", opt.overrides, "override one key, SECTION.KEY=VALUE (repeatable)")->allow_extra_args(false);
   app.add_option("--out", opt.out, "the run folder (default: [output] dir)");
   app.add_option("--threads", opt.threads, "OpenMP threads (default: OMP_NUM_THREADS)")->check(CLI::Range(1, 1024));
@@ -26,12 +42,21 @@ int run_main(const std::string& program, const std::string& description, int arg
   app.add_option("--restart", opt.restart,
                  "continue the run of this checkpoint.h5 in its run folder, with the configuration it was written with")
       ->excludes(force);
+  app.add_flag("--list-keys", keys, "print every configuration key with its default and meaning (Markdown) and exit");
   try {
     app.parse(argc, argv);
   } catch (const CLI::CallForHelp& e) {
     return app.exit(e);
   } catch (const CLI::ParseError& e) {
     std::cerr << program << ": command line: " << e.what() << " (see --help)\n";
+    return exit_input_error;
+  }
+  if (keys) {
+    list_keys(std::cout);
+    return 0;
+  }
+  if (opt.config.empty()) {
+    std::cerr << program << ": command line: config is required: the INI configuration (see --help)\n";
     return exit_input_error;
   }
   if (opt.threads > 0) omp_set_num_threads(opt.threads);

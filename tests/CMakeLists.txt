@@ -89,3 +89,9 @@ if(VPUMP_CLANGXX)
 else()
   message(WARNING "clang++ not found: the fuzz test of the INI parsing is not built (scripts/install-deps installs it)")
 endif()
+
+# docs/configuration.md holds the output of --list-keys, the schema's own table.
+add_test(NAME docs.configuration_matches_the_schema
+         COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/apps/test_list_keys.py $<TARGET_FILE:vpump_lbm>
+                 ${PROJECT_SOURCE_DIR}/docs/configuration.md)
+set_tests_properties(docs.configuration_matches_the_schema PROPERTIES TIMEOUT 60)

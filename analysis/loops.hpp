@@ -1,5 +1,5 @@
 #pragma once
-// Flow-pressure loops and the periodic steady state (spec/model.md §4).
+// Flow-pressure loops and the periodic steady state (docs/model.md §4).
 //
 // A loop is one period of samples (P_i, Q_i), i = 0..n-1, taken as closed (the
 // last sample joins the first). Its signed area is the closed integral

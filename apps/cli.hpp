@@ -1,5 +1,5 @@
 #pragma once
-// The command line shared by the solvers (spec/interface.md):
+// The command line shared by the solvers (docs/guide.md):
 //   PROGRAM CONFIG.ini [--set SECTION.KEY=VALUE]... [--out DIR] [--threads N] [--quiet] [--check] [--force] [--restart CHECKPOINT]
 #include <functional>
 #include <string>

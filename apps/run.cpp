@@ -151,15 +151,15 @@ struct Tank2DCase {
     const double length = m.params.tube_end - m.params.tube_start;
     for (long k = 0; k < n; ++k)
       sections.push_back({m.params.tube_start + (k + 0.5) * length / n, m.section.lower, m.section.upper});
-    c.resolve("pump.start", exact(m.params.pump_start));
-    c.resolve("pump.end", exact(m.params.pump_end));
+    c.resolve("pump.start", exact(m.params.pump.start));
+    c.resolve("pump.end", exact(m.params.pump.end));
     c.resolve("tank2d.tube_start", exact(m.params.tube_start));
     c.resolve("tank2d.tube_end", exact(m.params.tube_end));
     c.resolve("diagnostics.flux_x", exact(m.params.flux_x));
   }
   Grid<2>& grid() { return m.grid; }
   Structure<2>& structure() { return m.structure; }
-  [[nodiscard]] const PumpTiming& timing() const { return m.params.timing; }
+  [[nodiscard]] const PumpTiming& timing() const { return m.params.pump.timing; }
   TargetUpdate<2> drive() {
     return [this](double t, Points<2>& Z) { m.pump.update_targets(t, Z); };
   }
@@ -227,13 +227,13 @@ struct Loop3DCase {
   double volume0 = 0.0, volume = 0.0, max_drift = 0.0;
 
   explicit Loop3DCase(Config& c) : m(build_loop3d(Loop3DParams::from_config(c))) {
-    c.resolve("pump.start", exact(m.params.pump_start));
-    c.resolve("pump.end", exact(m.params.pump_end));
+    c.resolve("pump.start", exact(m.params.pump.start));
+    c.resolve("pump.end", exact(m.params.pump.end));
     volume0 = volume = m.volume(m.structure.position);
   }
   Grid<3>& grid() { return m.grid; }
   Structure<3>& structure() { return m.structure; }
-  [[nodiscard]] const PumpTiming& timing() const { return m.params.timing; }
+  [[nodiscard]] const PumpTiming& timing() const { return m.params.pump.timing; }
   TargetUpdate<3> drive() {
     return [this](double t, Points<3>& Z) { m.pump.update_targets(t, Z); };
   }
@@ -283,7 +283,7 @@ struct Loop3DCase {
     j["volume_drift_rel"] = std::abs(volume - volume0) / volume0;
     j["volume_drift_rel_max"] = max_drift;
     j["pump_y"] = {m.pump.y_start(), m.pump.y_end()};
-    j["amplitude"] = m.params.amplitude;
+    j["amplitude"] = m.params.pump.amplitude;
   }
   void save(CheckpointWriter& w) const {
     w.real("model.volume", volume);

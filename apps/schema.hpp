@@ -1,5 +1,5 @@
 #pragma once
-// Every INI key vpump understands (spec/interface.md), with defaults and the
+// Every INI key vpump understands (docs/configuration.md), with defaults and the
 // comment written beside it into config.resolved.ini.
 #include "core/config.hpp"
 

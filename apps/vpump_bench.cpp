@@ -29,10 +29,10 @@
 //                  timed apart and (interleaved) by turns in one loop.
 //  - core/<cpu>:   the D2Q9 512x128 step on one thread pinned to each CPU this
 //                  process may run on: whether the cores are equally fast
-//                  (on the project's VM they are not, which bounds every
+//                  (on a shared VM they often are not, which bounds every
 //                  statically divided loop on two threads).
 // The table goes to stdout; --json prints the JSON instead (keys in
-// spec/interface.md: stream_triad_gbs, d2q9.mlups, d2q9.bound_mlups,
+// docs/guide.md: stream_triad_gbs, d2q9.mlups, d2q9.bound_mlups,
 // d3q19.mlups, d3q19.bound_mlups, ib.ns_per_marker, and more).
 #include <benchmark/benchmark.h>
 #include <omp.h>
@@ -312,7 +312,7 @@ void spectral_ffts(benchmark::State& state, Grid<D> grid) {
 
 /// A step and its FFTs by turns in one loop, each timed: their ratio from
 /// sums over the same stretch of time, so that the machine's drifting speed
-/// (15-25% within an hour on the project's VM) enters both alike.
+/// (on a shared VM, by tens of percent within an hour) enters both alike.
 template <int D>
 void spectral_interleaved(benchmark::State& state, Grid<D> grid) {
   omp_set_num_threads(static_cast<int>(state.range(0)));

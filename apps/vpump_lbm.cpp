@@ -1,4 +1,4 @@
-// vpump_lbm: the lattice-Boltzmann IB solver (spec/interface.md).
+// vpump_lbm: the lattice-Boltzmann IB solver (docs/guide.md).
 #include "apps/run.hpp"
 
 int main(int argc, char** argv) {

@@ -1,4 +1,4 @@
-// vpump_spectral: Peskin's FFT-based IB method, the reference solver (spec/interface.md).
+// vpump_spectral: Peskin's FFT-based IB method, the reference solver (docs/guide.md).
 #include "apps/run.hpp"
 
 int main(int argc, char** argv) {

@@ -1,12 +1,11 @@
 #pragma once
 // The split of a parallel loop's contiguous work among the threads of a team,
 // adapted step by step to how fast each thread went. On a shared machine the
-// cores are not equally fast, and which one is slower changes within a run
-// (on the project's 2-core VM one thread of loop3d's step took 35-50% longer
-// than the other for the same static share, and the other waited at the
-// barrier; docs/performance.md). Only the loops whose results do not depend
-// on the split use it: each item is computed the same way whichever thread
-// takes it, so the bits stay those of the equal split.
+// cores are not equally fast, and which one is slower changes within a run,
+// so an equal static share leaves the faster thread waiting at the barrier
+// (docs/performance.md). Only the loops whose results do not depend on the
+// split use it: each item is computed the same way whichever thread takes
+// it, so the bits stay those of the equal split.
 #include <algorithm>
 #include <chrono>
 #include <cstddef>
@@ -16,10 +15,9 @@
 namespace vpump {
 
 /// Structures with fewer markers run their IB loops (and the loop
-/// diagnostics over their points) on one thread: an OpenMP
-/// region costs more than the work of a few thousand markers (tank2d's 6070
-/// took 46 ns per marker on 2 threads against 28 on one; vpump_bench). The
-/// results do not depend on the switch.
+/// diagnostics over their points) on one thread: an OpenMP region costs more
+/// than the work of a few thousand markers (vpump_bench's ib keys measure
+/// both). The results do not depend on the switch.
 inline constexpr std::size_t kParallelMarkers = 16384;
 
 class LoadBalance {

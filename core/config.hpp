@@ -1,5 +1,5 @@
 #pragma once
-// The typed INI configuration of spec/interface.md.
+// The typed INI configuration of docs/configuration.md.
 //
 // A Schema lists every section.key a program understands, with its default and
 // a one-line description. Config reads an INI file against it, applies

@@ -1,5 +1,5 @@
 #pragma once
-// Error types that carry the exit status of spec/interface.md:
+// Error types that carry the exit status of docs/guide.md:
 // 2 for invalid input, 3 for a numerical failure.
 #include <stdexcept>
 #include <string>

@@ -1,9 +1,8 @@
 // Transparent huge pages for the large field and population allocations
-// (core/grid.hpp): with 4 KiB pages, a D3Q19 sweep's 19 population streams
-// miss the TLB far more often than with 2 MiB pages (out of cache, the whole
-// step measured 20-30% faster with them; the IB's rows did not change:
-// docs/performance.md, eleventh session). Debian's kernels give huge pages
-// to anonymous memory only where it is marked so (transparent_hugepage=madvise).
+// (core/grid.hpp): a D3Q19 sweep streams 19 population arrays at once, and
+// with 4 KiB pages they miss the TLB far more often than with 2 MiB pages
+// (docs/performance.md). Debian's kernels give huge pages to anonymous memory
+// only where it is marked so (transparent_hugepage=madvise).
 #include <sys/mman.h>
 
 #include <cstddef>

@@ -1,4 +1,4 @@
-// Model loop3d (spec/model.md §3) and its pump (Eq. 11).
+// Model loop3d (docs/model.md §3) and its pump (Eq. 11).
 #include "geometry/loop3d.hpp"
 
 #include <algorithm>
@@ -51,16 +51,7 @@ Loop3DParams Loop3DParams::from_config(const Config& c) {
   p.stretch = c.real_in("loop3d.stretch", 0.0, 1e12, true);
   p.bend = c.real_in("loop3d.bend", 0.0, 1e12, true);
 
-  p.timing.frequency = c.positive("pump.frequency");
-  p.timing.duty = c.real_in("pump.duty", 0.0, 1.0);
-  p.amplitude = c.real("pump.amplitude");
-  if (p.amplitude < 0.0 || p.amplitude > p.tube_radius)
-    c.reject("pump.amplitude", fmt::format("a value in [0, {}] cm, the tube radius", p.tube_radius));
-  p.pump_start = c.is_auto("pump.start") ? 0.0 : c.real_in("pump.start", 0.0, 1.0, true);
-  p.pump_end = c.is_auto("pump.end") ? 1.0 / 3.0 : c.real_in("pump.end", 0.0, 1.0, true);
-  if (!(p.pump_end > p.pump_start))
-    c.reject("pump.end", fmt::format("a fraction in (pump.start = {}, 1]: the pumped section must not be empty or reversed",
-                                     p.pump_start));
+  p.pump = PumpParams::from_config(c, p.tube_radius, 0.0, 1.0 / 3.0);
   return p;
 }
 
@@ -192,8 +183,8 @@ Loop3D build_loop3d(const Loop3DParams& p) {
       }
   s.shrink_bends();
 
-  const double ys = y0 + p.pump_start * L, ye = y0 + p.pump_end * L;
-  m.pump = LoopPump(s, 0, (n_tube + 1) * nc, p.soft_z(), cx, R, ys, ye, p.amplitude, p.timing);
+  const double ys = y0 + p.pump.start * L, ye = y0 + p.pump.end * L;
+  m.pump = LoopPump(s, 0, (n_tube + 1) * nc, p.soft_z(), cx, R, ys, ye, p.pump.amplitude, p.pump.timing);
   // The flux disk: the ring nearest the middle of the rigid tube.
   const int mid = n_tube + n_torus + n_tube / 2;
   m.section.ring = mid;

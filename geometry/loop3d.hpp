@@ -1,6 +1,6 @@
 #pragma once
 // Model loop3d: a closed loop of a rigid tube, two half tori and a soft tube in
-// a periodic 3D box (paper Sec. 2, Table 1; spec/model.md §3).
+// a periodic 3D box (paper Sec. 2, Table 1; docs/model.md §3).
 //
 // The loop lies in the plane x = Lx/2. Its centreline runs, with arclength s:
 //   the soft tube   (Lx/2, y, Lz/4),  y from Ly/4 to 3Ly/4   (+y);
@@ -16,7 +16,7 @@
 // Every point links to its 4 neighbours (stretching c_s) and bends along both
 // families (c_b). The Lagrangian measure is the local axial spacing ds: the
 // paper's units (c_t in g/(s^2 cm), c_s in g cm/s^2) make the fiber label r
-// dimensionless, dr = 1 (docs/loop3d.md).
+// dimensionless, dr = 1 (docs/model.md §1).
 #include <array>
 #include <string>
 
@@ -36,10 +36,7 @@ struct Loop3DParams {
   double rigid_tether = 1000.0;  // the rigid tube and both tori
   double stretch = 100.0;
   double bend = 0.2;
-  double pump_start = 0.0;  // fractions of the soft tube's length
-  double pump_end = 1.0 / 3.0;
-  double amplitude = 0.375;
-  PumpTiming timing{3.0, 0.5};
+  PumpParams pump{{3.0, 0.5}, 0.375, 0.0, 1.0 / 3.0};  // start and end: fractions of the soft tube's length
 
   /// Reads and validates [domain], [loop3d] and [pump].
   static Loop3DParams from_config(const Config& config);

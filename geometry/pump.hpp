@@ -1,6 +1,6 @@
 #pragma once
 // The periodic compress-and-release drive of the tank2d tube (paper Eq. 17,
-// generalised to any sub-range of the tube, spec/model.md §2).
+// generalised to any sub-range of the tube, docs/model.md §2).
 //
 // With tau = mod(t, P), P = 1/f:
 //   A(x, t) = a sin(pi (Z_x - x0) / l) sin(pi tau / (d P))   if tau <= d P,
@@ -21,6 +21,19 @@ struct PumpTiming {
   [[nodiscard]] double phase(double t) const;
   /// sin(pi tau / (d P)) during the squeeze, 0 in the rest phase (Eq. 17's time factor).
   [[nodiscard]] double squeeze(double t) const;
+};
+
+class Config;
+
+/// The [pump] keys, read and validated the same way for both models.
+struct PumpParams {
+  PumpTiming timing{1.0, 0.5};
+  double amplitude = 0.0;  // a, cm, in [0, tube radius]
+  double start = 0.0;      // the pumped section, as fractions of the pumpable tube's length
+  double end = 1.0;
+
+  /// `auto` pump.start and pump.end take the model's defaults.
+  static PumpParams from_config(const Config& c, double tube_radius, double default_start, double default_end);
 };
 
 class TankPump {

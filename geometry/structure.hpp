@@ -1,5 +1,5 @@
 #pragma once
-// The Lagrangian structure both fluids consume (spec/model.md §1).
+// The Lagrangian structure both fluids consume (docs/model.md §1).
 //
 // Points carry a position X, a tether target Z with stiffness c_t, and a
 // Lagrangian measure (ds in 2D, dr ds in 3D) used when spreading. Fibers are

@@ -1,4 +1,4 @@
-// Model tank2d (spec/model.md §2) and its pump (Eq. 17).
+// Model tank2d (docs/model.md §2) and its pump (Eq. 17).
 #include "geometry/tank2d.hpp"
 
 #include <cmath>
@@ -8,20 +8,6 @@
 #include "core/error.hpp"
 
 namespace vpump {
-
-double PumpTiming::phase(double t) const {
-  const double p = period();
-  double tau = std::fmod(t, p);
-  if (tau < 0) tau += p;
-  return tau;
-}
-
-double PumpTiming::squeeze(double t) const {
-  const double tau = phase(t);
-  const double active = duty * period();
-  if (tau > active) return 0.0;  // rest phase
-  return std::sin(std::numbers::pi * tau / active);
-}
 
 TankPump::TankPump(const Structure<2>& structure, const PointGroup& upper, const PointGroup& lower, double x0,
                    double length, double amplitude, PumpTiming timing)
@@ -84,16 +70,7 @@ Tank2DParams Tank2DParams::from_config(const Config& c) {
   p.tank_tether = c.real_in("tank2d.tank_tether", 0.0, 1e12, true);
   p.stretch = c.real_in("tank2d.stretch", 0.0, 1e12, true);
 
-  p.timing.frequency = c.positive("pump.frequency");
-  p.timing.duty = c.real_in("pump.duty", 0.0, 1.0);
-  p.amplitude = c.real("pump.amplitude");
-  if (p.amplitude < 0.0 || p.amplitude > p.tube_radius)
-    c.reject("pump.amplitude", fmt::format("a value in [0, {}] cm, the tube radius", p.tube_radius));
-  p.pump_start = c.is_auto("pump.start") ? 0.25 : c.real_in("pump.start", 0.0, 1.0, true);
-  p.pump_end = c.is_auto("pump.end") ? 0.5 : c.real_in("pump.end", 0.0, 1.0, true);
-  if (!(p.pump_end > p.pump_start))
-    c.reject("pump.end", fmt::format("a fraction in (pump.start = {}, 1]: the pumped section must not be empty or reversed",
-                                     p.pump_start));
+  p.pump = PumpParams::from_config(c, p.tube_radius, 0.25, 0.5);
   p.flux_x = c.is_auto("diagnostics.flux_x") ? p.tube_end : c.real("diagnostics.flux_x");
   if (p.flux_x < p.tube_start || p.flux_x > p.tube_end)
     c.reject("diagnostics.flux_x", fmt::format("an x in [{}, {}] cm, along the tube", p.tube_start, p.tube_end));
@@ -154,8 +131,8 @@ Tank2D build_tank2d(const Tank2DParams& p) {
   for (int k = 0; k < m; ++k)
     s.measure(tank_group.first + k) = 0.5 * (tank_measure[k] + tank_measure[(k + m - 1) % m]);
 
-  model.pump = TankPump(s, upper, lower, p.tube_start + p.pump_start * tube_length,
-                        (p.pump_end - p.pump_start) * tube_length, p.amplitude, p.timing);
+  model.pump = TankPump(s, upper, lower, p.tube_start + p.pump.start * tube_length,
+                        (p.pump.end - p.pump.start) * tube_length, p.pump.amplitude, p.pump.timing);
   model.section = FlowSection{p.flux_x, lower, upper};
   return model;
 }

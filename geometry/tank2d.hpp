@@ -1,6 +1,6 @@
 #pragma once
 // Model tank2d: an open elastic tube inside a rigid tank in a periodic 2D box
-// (paper Sec. 3, Table 2; spec/model.md §2). Everything scales with the grid:
+// (paper Sec. 3, Table 2; docs/model.md §2). Everything scales with the grid:
 // the spacing is the nearest ds <= spacing_per_h * h dividing each length.
 #include <array>
 
@@ -23,10 +23,7 @@ struct Tank2DParams {
   double tube_tether = 900.0;
   double tank_tether = 26000.0;
   double stretch = 120.0;                // c_s on the tube lines and the tank
-  double pump_start = 0.25;              // fractions of the tube length
-  double pump_end = 0.5;
-  double amplitude = 0.5;
-  PumpTiming timing{1.05, 0.5};
+  PumpParams pump{{1.05, 0.5}, 0.5, 0.25, 0.5};  // start and end: fractions of the tube length
   double flux_x = 40.0 / 3.0;
 
   /// Reads and validates [domain], [tank2d], [pump] and [diagnostics].

@@ -26,11 +26,11 @@ bool fftw_threads_ready() {
   return ready;
 }
 
-/// Node loops and periodic neighbours on a halo-free grid, x fastest.
+/// Node indices and periodic neighbours on a halo-free grid, x fastest.
 template <int D>
-struct Lattice {
+struct PeriodicIndex {
   std::array<int, 3> n{1, 1, 1};
-  explicit Lattice(const Grid<D>& g) {
+  explicit PeriodicIndex(const Grid<D>& g) {
     for (int d = 0; d < D; ++d) n[d] = g.cells[d];
   }
   [[nodiscard]] std::size_t index(int i, int j, int k) const {
@@ -62,8 +62,9 @@ struct RowShift {
 };
 
 template <int D>
-RowShift row_shift(const Lattice<D>& L, int j, int k, const std::array<int, 3>& s) {
-  return {L.index(0, Lattice<D>::wrap(j + s[1], L.n[1]), Lattice<D>::wrap(k + s[2], L.n[2])), s[0]};
+RowShift row_shift(const PeriodicIndex<D>& nodes, int j, int k, const std::array<int, 3>& s) {
+  return {nodes.index(0, PeriodicIndex<D>::wrap(j + s[1], nodes.n[1]), PeriodicIndex<D>::wrap(k + s[2], nodes.n[2])),
+          s[0]};
 }
 
 inline std::array<int, 3> unit(int d, int sign) {
@@ -74,7 +75,7 @@ inline std::array<int, 3> unit(int d, int sign) {
 
 /// Node i + sx of the row, wrapped in x.
 inline std::size_t at(const RowShift& s, int i, int nx) {
-  return s.row + static_cast<std::size_t>(Lattice<3>::wrap(i + s.sx, nx));
+  return s.row + static_cast<std::size_t>(PeriodicIndex<3>::wrap(i + s.sx, nx));
 }
 
 /// Rows whose length is a whole number of these blocks (both models' grids)
@@ -87,14 +88,14 @@ using simd::periodic_block;
 
 /// Rows [r0, r1) of u_b (src) averaged to the a-faces: the mean of the four u_b around a face.
 template <int D>
-void average_rows(const Lattice<D>& L, const double* src, int a, int b, double* avg, int r0, int r1) {
-  const int nx = L.n[0];
+void average_rows(const PeriodicIndex<D>& nodes, const double* src, int a, int b, double* avg, int r0, int r1) {
+  const int nx = nodes.n[0];
   std::array<int, 3> both = unit(a, -1);
   both[b] += 1;
   for (int row = r0; row < r1; ++row) {
-    const int j = row % L.n[1], k = row / L.n[1];
-    const RowShift s0 = row_shift(L, j, k, {0, 0, 0}), s1 = row_shift(L, j, k, unit(a, -1)),
-                   s2 = row_shift(L, j, k, unit(b, +1)), s3 = row_shift(L, j, k, both);
+    const int j = row % nodes.n[1], k = row / nodes.n[1];
+    const RowShift s0 = row_shift(nodes, j, k, {0, 0, 0}), s1 = row_shift(nodes, j, k, unit(a, -1)),
+                   s2 = row_shift(nodes, j, k, unit(b, +1)), s3 = row_shift(nodes, j, k, both);
     double* out_row = avg + s0.row;
     if (nx % kBlock == 0) {  // whole blocks, the row's ends rotated in (core/simd.hpp)
       for (int i = 0; i < nx; i += kBlock) {
@@ -146,16 +147,16 @@ struct StoreRightHandSide {
 /// averaged u_b (ub[a] = u_a), d_b the central difference (inv2h = 1 / 2h),
 /// handed to out(node, value).
 template <int D, class Out>
-void advect_rows(const Lattice<D>& L, double inv2h, const double* ua, const std::array<const double*, D>& ub,
+void advect_rows(const PeriodicIndex<D>& nodes, double inv2h, const double* ua, const std::array<const double*, D>& ub,
                  const Out& out, int r0, int r1) {
-  const int nx = L.n[0];
+  const int nx = nodes.n[0];
   for (int row = r0; row < r1; ++row) {
-    const int j = row % L.n[1], k = row / L.n[1];
-    const RowShift c0 = row_shift(L, j, k, {0, 0, 0});
+    const int j = row % nodes.n[1], k = row / nodes.n[1];
+    const RowShift c0 = row_shift(nodes, j, k, {0, 0, 0});
     std::array<RowShift, D> sp, sm;
     for (int b = 0; b < D; ++b) {
-      sp[b] = row_shift(L, j, k, unit(b, +1));
-      sm[b] = row_shift(L, j, k, unit(b, -1));
+      sp[b] = row_shift(nodes, j, k, unit(b, +1));
+      sm[b] = row_shift(nodes, j, k, unit(b, -1));
     }
     if (nx % kBlock == 0) {  // whole blocks, as in average_rows
       for (int i = 0; i < nx; i += kBlock) {
@@ -404,13 +405,11 @@ double Fluid<D>::laplacian_symbol(const std::array<int, D>& k) const {
 
 template <int D>
 bool Fluid<D>::threaded_plans() {
-  // One component per thread when the thread count divides D (measured best
-  // for tank2d's 512 x 128 on 2 threads: 0.33 ms per forward and inverse pair
-  // of both components, FFTW's own threads 0.53, as slow as one thread). When
-  // it does not (loop3d's three components on 2 threads), one thread would
-  // idle in the last round; there each transform goes on FFTW's threads
-  // instead (32 x 128 x 64 on 2 threads: 3.4-3.5 ms per set of three pairs
-  // against 4.0-4.2 one per thread; docs/performance.md).
+  // One component per thread when the thread count divides D: a 2D grid's
+  // transforms are too small for FFTW's own threads to pay. When it does not
+  // (loop3d's three components on 2 threads), one thread would idle in the
+  // last round; there each transform goes on FFTW's threads instead
+  // (docs/performance.md has both timings).
   const int threads = omp_get_max_threads();
   if (D % threads == 0) return false;
   Plans& p = *plans_;
@@ -497,7 +496,7 @@ void Fluid<D>::advection_reference(const VectorField<D>& u, VectorField<D>& out)
   // N_a = 1/2 sum_b [ ub (d_b u_a) + d_b (ub u_a) ], with ub = u_b averaged to
   // the a-faces (the mean of the four u_b around a face) and d_b the central
   // difference over 2h.
-  const Lattice<D> L(grid_);
+  const PeriodicIndex<D> nodes(grid_);
   const double inv2h = 0.5 / grid_.h;
   const std::size_t n = grid_.size();
   for (int a = 0; a < D; ++a) {
@@ -512,25 +511,25 @@ void Fluid<D>::advection_reference(const VectorField<D>& u, VectorField<D>& out)
       avg.resize(n);
       const double* src = u.component(b);
 #pragma omp parallel for schedule(static) collapse(2)
-      for (int k = 0; k < L.n[2]; ++k)
-        for (int j = 0; j < L.n[1]; ++j)
-          for (int i = 0; i < L.n[0]; ++i) {
+      for (int k = 0; k < nodes.n[2]; ++k)
+        for (int j = 0; j < nodes.n[1]; ++j)
+          for (int i = 0; i < nodes.n[0]; ++i) {
             const std::array<int, 3> p{i, j, k};
-            avg[L.index(i, j, k)] = 0.25 * (src[L.index(i, j, k)] + src[L.shifted(p, a, -1)] + src[L.shifted(p, b, +1)] +
-                                            src[L.shifted2(p, a, -1, b, +1)]);
+            avg[nodes.index(i, j, k)] = 0.25 * (src[nodes.index(i, j, k)] + src[nodes.shifted(p, a, -1)] + src[nodes.shifted(p, b, +1)] +
+                                            src[nodes.shifted2(p, a, -1, b, +1)]);
           }
       ub[b] = avg.data();
     }
     double* na = out.component(a);
 #pragma omp parallel for schedule(static) collapse(2)
-    for (int k = 0; k < L.n[2]; ++k)
-      for (int j = 0; j < L.n[1]; ++j)
-        for (int i = 0; i < L.n[0]; ++i) {
+    for (int k = 0; k < nodes.n[2]; ++k)
+      for (int j = 0; j < nodes.n[1]; ++j)
+        for (int i = 0; i < nodes.n[0]; ++i) {
           const std::array<int, 3> p{i, j, k};
-          const std::size_t c = L.index(i, j, k);
+          const std::size_t c = nodes.index(i, j, k);
           double sum = 0.0;
           for (int b = 0; b < D; ++b) {
-            const std::size_t pp = L.shifted(p, b, +1), pm = L.shifted(p, b, -1);
+            const std::size_t pp = nodes.shifted(p, b, +1), pm = nodes.shifted(p, b, -1);
             sum += ub[b][c] * (ua[pp] - ua[pm]) + (ub[b][pp] * ua[pp] - ub[b][pm] * ua[pm]);
           }
           na[c] = 0.5 * inv2h * sum;
@@ -543,19 +542,19 @@ template <class OutFor>
 void Fluid<D>::advect_into(const VectorField<D>& u, const OutFor& out_for) const {
   // Component by component, each pass parallel over rows (a pass needs the
   // previous one's neighbouring rows complete).
-  const Lattice<D> L(grid_);
-  const int rows = L.n[1] * L.n[2];
+  const PeriodicIndex<D> nodes(grid_);
+  const int rows = nodes.n[1] * nodes.n[2];
   for (int a = 0; a < D; ++a) {
     const std::array<const double*, D> ub = averaged_for(u, a);
     for (int b = 0; b < D; ++b) {
       if (b == a) continue;
       double* avg = averaged_[a * D + b].data();
 #pragma omp parallel for schedule(static)
-      for (int row = 0; row < rows; ++row) average_rows(L, u.component(b), a, b, avg, row, row + 1);
+      for (int row = 0; row < rows; ++row) average_rows(nodes, u.component(b), a, b, avg, row, row + 1);
     }
     const auto out = out_for(a);
 #pragma omp parallel for schedule(static)
-    for (int row = 0; row < rows; ++row) advect_rows<D>(L, 0.5 / grid_.h, u.component(a), ub, out, row, row + 1);
+    for (int row = 0; row < rows; ++row) advect_rows<D>(nodes, 0.5 / grid_.h, u.component(a), ub, out, row, row + 1);
   }
 }
 
@@ -593,14 +592,14 @@ void Fluid<D>::advance(const VectorField<D>& advecting, const VectorField<D>& fo
     // each thread takes whole components, from the advection to the forward
     // FFT, with no barrier in between and its component's arrays in its own
     // cache. The arithmetic is the same as the other branch's, node by node.
-    const Lattice<D> L(grid_);
-    const int rows = L.n[1] * L.n[2];
+    const PeriodicIndex<D> nodes(grid_);
+    const int rows = nodes.n[1] * nodes.n[2];
 #pragma omp parallel for schedule(static)
     for (int a = 0; a < D; ++a) {
       const std::array<const double*, D> ub = averaged_for(advecting, a);
       for (int b = 0; b < D; ++b)
-        if (b != a) average_rows(L, advecting.component(b), a, b, averaged_[a * D + b].data(), 0, rows);
-      advect_rows<D>(L, 0.5 / grid_.h, advecting.component(a), ub, rhs_of(a), 0, rows);
+        if (b != a) average_rows(nodes, advecting.component(b), a, b, averaged_[a * D + b].data(), 0, rows);
+      advect_rows<D>(nodes, 0.5 / grid_.h, advecting.component(a), ub, rhs_of(a), 0, rows);
       fftw_execute_dft_r2c(plans_->forward, rhs_.component(a), reinterpret_cast<fftw_complex*>(rhat[a].data()));
     }
   } else {
@@ -693,15 +692,15 @@ const ScalarField<D>& Fluid<D>::pressure() {
 
 template <int D>
 double Fluid<D>::max_divergence() const {
-  const Lattice<D> L(grid_);
+  const PeriodicIndex<D> nodes(grid_);
   double worst = 0.0;
-  for (int k = 0; k < L.n[2]; ++k)
-    for (int j = 0; j < L.n[1]; ++j)
-      for (int i = 0; i < L.n[0]; ++i) {
+  for (int k = 0; k < nodes.n[2]; ++k)
+    for (int j = 0; j < nodes.n[1]; ++j)
+      for (int i = 0; i < nodes.n[0]; ++i) {
         const std::array<int, 3> p{i, j, k};
         double div = 0.0;
         for (int a = 0; a < D; ++a)
-          div += (u_.component(a)[L.shifted(p, a, +1)] - u_.component(a)[L.index(i, j, k)]) / grid_.h;
+          div += (u_.component(a)[nodes.shifted(p, a, +1)] - u_.component(a)[nodes.index(i, j, k)]) / grid_.h;
         worst = std::max(worst, std::abs(div));
       }
   return worst;
@@ -710,13 +709,13 @@ double Fluid<D>::max_divergence() const {
 template <int D>
 void Fluid<D>::velocity_at_nodes(VectorField<D>& out) const {
   // u_a at node p: the mean of the 2^(D-1) faces around it (shifted by -1/2 in each c != a).
-  const Lattice<D> L(grid_);
+  const PeriodicIndex<D> nodes(grid_);
   for (int a = 0; a < D; ++a) {
     const double* u = u_.component(a);
     double* o = out.component(a);
-    for (int k = 0; k < L.n[2]; ++k)
-      for (int j = 0; j < L.n[1]; ++j)
-        for (int i = 0; i < L.n[0]; ++i) {
+    for (int k = 0; k < nodes.n[2]; ++k)
+      for (int j = 0; j < nodes.n[1]; ++j)
+        for (int i = 0; i < nodes.n[0]; ++i) {
           const std::array<int, 3> p{i, j, k};
           double sum = 0.0;
           int count = 0;
@@ -724,11 +723,11 @@ void Fluid<D>::velocity_at_nodes(VectorField<D>& out) const {
             if (corner & (1 << a)) continue;
             std::array<int, 3> q = p;
             for (int c = 0; c < D; ++c)
-              if (corner & (1 << c)) q[c] = Lattice<D>::wrap(q[c] - 1, L.n[c]);
-            sum += u[L.index(q[0], q[1], q[2])];
+              if (corner & (1 << c)) q[c] = PeriodicIndex<D>::wrap(q[c] - 1, nodes.n[c]);
+            sum += u[nodes.index(q[0], q[1], q[2])];
             ++count;
           }
-          o[L.index(i, j, k)] = sum / count;
+          o[nodes.index(i, j, k)] = sum / count;
         }
   }
 }
@@ -736,19 +735,19 @@ void Fluid<D>::velocity_at_nodes(VectorField<D>& out) const {
 template <int D>
 void Fluid<D>::pressure_at_nodes(ScalarField<D>& out) {
   const double* p = pressure().component(0);
-  const Lattice<D> L(grid_);
+  const PeriodicIndex<D> nodes(grid_);
   double* o = out.component(0);
-  for (int k = 0; k < L.n[2]; ++k)
-    for (int j = 0; j < L.n[1]; ++j)
-      for (int i = 0; i < L.n[0]; ++i) {
+  for (int k = 0; k < nodes.n[2]; ++k)
+    for (int j = 0; j < nodes.n[1]; ++j)
+      for (int i = 0; i < nodes.n[0]; ++i) {
         double sum = 0.0;
         for (int corner = 0; corner < (1 << D); ++corner) {
           std::array<int, 3> q{i, j, k};
           for (int c = 0; c < D; ++c)
-            if (corner & (1 << c)) q[c] = Lattice<D>::wrap(q[c] - 1, L.n[c]);
-          sum += p[L.index(q[0], q[1], q[2])];
+            if (corner & (1 << c)) q[c] = PeriodicIndex<D>::wrap(q[c] - 1, nodes.n[c]);
+          sum += p[nodes.index(q[0], q[1], q[2])];
         }
-        o[L.index(i, j, k)] = sum / (1 << D);
+        o[nodes.index(i, j, k)] = sum / (1 << D);
       }
 }
 

@@ -1,5 +1,5 @@
 #pragma once
-// The spectral reference fluid (spec/model.md §6): incompressible Navier-Stokes
+// The spectral reference fluid (docs/model.md §6): incompressible Navier-Stokes
 // on a periodic staggered (MAC) grid, with every linear operator diagonalised by
 // the FFT.
 //

@@ -1,7 +1,7 @@
 #!/usr/bin/python3
 """vpump_bench --quick --json: the interface keys are present and physically sensible.
 
-Asserted: every key of spec/interface.md is there and finite and positive; the
+Asserted: every key of docs/guide.md is there and finite and positive; the
 in-place bound is the update bandwidth over 2 Q 8 B (twice that for single
 precision populations); every kernel (double, single, in cache), IB (the structure forces
 included, as the runs make them and by the plain loops) and spectral figure is measured, and the step on each core (finite, positive); the IB cases use the models'

@@ -1,4 +1,4 @@
-// INI parsing against the schema: typed values, overrides, and the errors of spec/interface.md.
+// INI parsing against the schema: typed values, overrides, and the errors of docs/guide.md.
 #include <gtest/gtest.h>
 
 #include <filesystem>

@@ -1,4 +1,4 @@
-// loop3d geometry (spec/model.md §3): point counts, closure, spacing, rest
+// loop3d geometry (docs/model.md §3): point counts, closure, spacing, rest
 // state, the Eq. 11 drive, the loop's mirror symmetries and its volume.
 #include <gtest/gtest.h>
 
@@ -118,8 +118,8 @@ TEST(Loop3D, DriveFollowsEquation11) {
   EXPECT_LT(worst, 1e-12);
   EXPECT_EQ(moved, 42 * 84);  // the ring at y = 4 has A = 0; the last, at y = 6.625, not quite
   // The middle and right thirds are reachable.
-  p.pump_start = 2.0 / 3;
-  p.pump_end = 1.0;
+  p.pump.start = 2.0 / 3;
+  p.pump.end = 1.0;
   EXPECT_NEAR(build_loop3d(p).pump.y_start(), 4.0 + 16.0 / 3, 1e-12);
 }
 

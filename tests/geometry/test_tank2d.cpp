@@ -1,4 +1,4 @@
-// tank2d geometry (spec/model.md §2): point counts, rest state, drive, symmetry.
+// tank2d geometry (docs/model.md §2): point counts, rest state, drive, symmetry.
 #include <gtest/gtest.h>
 
 #include <cmath>
@@ -66,7 +66,7 @@ TEST(Tank2D, GeometryIsMirrorSymmetricAboutXEquals10) {
 
 TEST(Tank2D, DriveFollowsEq17) {
   Tank2DParams p;
-  p.timing = {2.0, 0.5};  // P = 0.5 s, squeeze for 0.25 s
+  p.pump.timing = {2.0, 0.5};  // P = 0.5 s, squeeze for 0.25 s
   const Tank2D m = build_tank2d(p);
   const auto& pump = m.pump;
   EXPECT_NEAR(pump.x0(), 25.0 / 3, 1e-12);

@@ -344,31 +344,17 @@ Grid<3> grid3(int nx, int ny, int nz, double h) {
   return g;
 }
 
-}  // namespace
+/// A result's counter ("" for the seconds per iteration), NaN if it did not run.
+double result(const std::string& name, const std::string& counter) {
+  const auto it = results.find(name);
+  if (it == results.end()) return double(NAN);
+  if (counter.empty()) return it->second.seconds;
+  const auto c = it->second.counters.find(counter);
+  return c == it->second.counters.end() ? double(NAN) : c->second;
+}
 
-int main(int argc, char** argv) {
-  bool json = false, quick = false;
-  std::vector<char*> args{argv[0]};
-  for (int i = 1; i < argc; ++i) {
-    const std::string a = argv[i];
-    if (a == "--json") json = true;
-    else if (a == "--quick") quick = true;
-    else if (a == "-h" || a == "--help") {
-      std::printf("vpump_bench [--json] [--quick] [Google Benchmark options]\n"
-                  "  --json   print the results as JSON instead of the table\n"
-                  "  --quick  skip the out-of-cache LBM grids (for a smoke test)\n");
-      return 0;
-    } else args.push_back(argv[i]);
-  }
-  int bargc = static_cast<int>(args.size());
-  benchmark::Initialize(&bargc, args.data());
-  if (benchmark::ReportUnrecognizedArguments(bargc, args.data())) return 2;
-
-  const int tmax = max_threads();
-  std::vector<int> threads{1};
-  if (tmax > 1) threads.push_back(tmax);
-  const double min_time = quick ? 0.01 : 0.5;
-  if (quick) size_divisor = 16;
+/// The case list: every benchmark, at 1 and at the most threads.
+void register_cases(const std::vector<int>& threads, double min_time, bool quick, const std::vector<int>& cpus) {
   auto reg = [&](const std::string& name, auto fn) {
     for (int t : threads)
       benchmark::RegisterBenchmark((name + "/threads:" + std::to_string(t)).c_str(), fn)
@@ -435,7 +421,6 @@ int main(int argc, char** argv) {
   reg("spectral/loop3d/ffts", [=](benchmark::State& s) { spectral_ffts<3>(s, grid3(32, 128, 64, h3)); });
   reg("spectral/tank2d/interleaved", [=](benchmark::State& s) { spectral_interleaved<2>(s, grid2(512, 128, h2)); });
   reg("spectral/loop3d/interleaved", [=](benchmark::State& s) { spectral_interleaved<3>(s, grid3(32, 128, 64, h3)); });
-  const std::vector<int> cpus = allowed_cpus();
   for (int cpu : cpus)
     benchmark::RegisterBenchmark(("core/" + std::to_string(cpu)).c_str(),
                                  [=](benchmark::State& s) { core_step(s, cpu, grid2(512, 128, h2)); })
@@ -443,41 +428,28 @@ int main(int argc, char** argv) {
         ->MinTime(min_time)
         ->Unit(benchmark::kMillisecond);
 
-  std::fprintf(stderr, "vpump_bench: %d thread(s) at most; wall time per iteration:\n", tmax);
-  Collector collector;
-  benchmark::RunSpecifiedBenchmarks(&collector);
-  benchmark::Shutdown();
+}
 
-  auto get = [&](const std::string& name, const std::string& counter) {
-    const auto it = results.find(name);
-    if (it == results.end()) return double(NAN);
-    if (counter.empty()) return it->second.seconds;
-    const auto c = it->second.counters.find(counter);
-    return c == it->second.counters.end() ? double(NAN) : c->second;
-  };
-  nlohmann::json out;
-  out["threads_max"] = tmax;
-  out["fma"] = lbm::compiled_with_fma();
-  const std::string T = "/threads:" + std::to_string(tmax), T1 = "/threads:1";
-  out["stream_triad_gbs"] = get("triad" + T, "gbs");
-  out["stream_triad_gbs_1thread"] = get("triad" + T1, "gbs");
+/// The LBM figures of both lattices: the in-place bound from the update
+/// benchmark, and each kernel's rate against it.
+void lattice_json(nlohmann::json& out, const std::string& T, const std::string& T1, bool quick) {
   const std::string big2 = quick ? "512x128" : "4096x2048", big3 = quick ? "32x128x64" : "256x128x128";
   for (const auto& [lat, q, big, model, small] :
        {std::tuple{std::string("d2q9"), 9, big2, std::string("512x128"), std::string("256x128")},
         std::tuple{std::string("d3q19"), 19, big3, std::string("32x128x64"), std::string("64x32x16")}}) {
     nlohmann::json& j = out[lat];
-    const double bw = get("update/" + std::to_string(q) + T, "gbs");
+    const double bw = result("update/" + std::to_string(q) + T, "gbs");
     j["update_gbs"] = bw;
     j["bound_mlups"] = bw * 1e9 / (2.0 * q * 8.0) / 1e6;                 // in place: read + write each population
     j["two_grid_bound_mlups"] = bw * 1e9 / (3.0 * q * 8.0) / 1e6;        // plus the write-allocate of a second grid
     j["grid"] = big;
     j["model_grid"] = model;
-    j["plain_mlups"] = get("lbm/" + lat + "/" + big + "/plain" + T, "mlups");
+    j["plain_mlups"] = result("lbm/" + lat + "/" + big + "/plain" + T, "mlups");
     // The whole step and the sweep alone out of cache, and the whole step on
     // the model's grid, for one storage: its benchmark names and its bound.
     auto storage_figures = [&](nlohmann::json& o, const std::string& step, const std::string& sweep, double bound) {
       auto rate = [&](const std::string& grid, const std::string& kernel, const std::string& at) {
-        return get("lbm/" + lat + "/" + grid + "/" + kernel + at, "mlups");
+        return result("lbm/" + lat + "/" + grid + "/" + kernel + at, "mlups");
       };
       o["mlups"] = rate(big, step, T);
       o["mlups_1thread"] = rate(big, step, T1);
@@ -489,54 +461,61 @@ int main(int argc, char** argv) {
       o["model_mlups_1thread"] = rate(model, step, T1);
     };
     storage_figures(j, "fast", "sweep", j["bound_mlups"].get<double>());
-    j["model_needed_mlups"] = get("lbm/" + lat + "/" + model + "/needed" + T, "mlups");
-    j["model_needed_mlups_1thread"] = get("lbm/" + lat + "/" + model + "/needed" + T1, "mlups");
-    j["model_needed_fraction"] = get("lbm/" + lat + "/" + model + "/needed" + T, "needed_fraction");
+    j["model_needed_mlups"] = result("lbm/" + lat + "/" + model + "/needed" + T, "mlups");
+    j["model_needed_mlups_1thread"] = result("lbm/" + lat + "/" + model + "/needed" + T1, "mlups");
+    j["model_needed_fraction"] = result("lbm/" + lat + "/" + model + "/needed" + T, "needed_fraction");
     j["in_cache_grid"] = small;
-    j["in_cache_sweep_mlups"] = get("lbm/" + lat + "/" + small + "/sweep" + T, "mlups");
-    j["in_cache_sweep_mlups_1thread"] = get("lbm/" + lat + "/" + small + "/sweep" + T1, "mlups");
+    j["in_cache_sweep_mlups"] = result("lbm/" + lat + "/" + small + "/sweep" + T, "mlups");
+    j["in_cache_sweep_mlups_1thread"] = result("lbm/" + lat + "/" + small + "/sweep" + T1, "mlups");
     // Single-precision populations: half the bytes, twice the bound.
     nlohmann::json& s = j["single"];
     s["bound_mlups"] = 2.0 * j["bound_mlups"].get<double>();
     storage_figures(s, "single", "single_sweep", s["bound_mlups"].get<double>());
   }
+}
+
+/// The IB parts per marker and the spectral step against its FFTs, per model.
+void ib_and_spectral_json(nlohmann::json& out, const std::string& T, const std::string& T1) {
   for (const std::string model : {"tank2d", "loop3d"}) {
     nlohmann::json& j = out["ib"][model];
     double total = 0.0, total1 = 0.0;
     for (const char* p : {"stencils", "spread", "interpolate"}) {
-      j[std::string(p) + "_ns_per_marker"] = get("ib/" + model + "/" + p + T, "ns_per_marker");
-      j[std::string(p) + "_ns_per_marker_1thread"] = get("ib/" + model + "/" + p + T1, "ns_per_marker");
+      j[std::string(p) + "_ns_per_marker"] = result("ib/" + model + "/" + p + T, "ns_per_marker");
+      j[std::string(p) + "_ns_per_marker_1thread"] = result("ib/" + model + "/" + p + T1, "ns_per_marker");
       total += j[std::string(p) + "_ns_per_marker"].get<double>();
       total1 += j[std::string(p) + "_ns_per_marker_1thread"].get<double>();
     }
     for (const char* p : {"spread", "interpolate"})
       for (const auto& [at, suffix] : {std::pair{T, std::string()}, std::pair{T1, std::string("_1thread")}})
         j[std::string(p) + "_after_step_ns_per_marker" + suffix] =
-            get("ib/" + model + "/" + p + "_after_step" + at, "ns_per_marker");
-    j["markers"] = get("ib/" + model + "/spread" + T, "markers");
+            result("ib/" + model + "/" + p + "_after_step" + at, "ns_per_marker");
+    j["markers"] = result("ib/" + model + "/spread" + T, "markers");
     // The structure forces as the runs make them (parallel for loop3d) and by the plain loops (serial).
-    j["forces_ns_per_marker"] = get("ib/" + model + "/forces" + T, "ns_per_marker");
-    j["forces_ns_per_marker_1thread"] = get("ib/" + model + "/forces" + T1, "ns_per_marker");
-    j["forces_reference_ns_per_marker"] = get("ib/" + model + "/forces_reference" + T1, "ns_per_marker");
+    j["forces_ns_per_marker"] = result("ib/" + model + "/forces" + T, "ns_per_marker");
+    j["forces_ns_per_marker_1thread"] = result("ib/" + model + "/forces" + T1, "ns_per_marker");
+    j["forces_reference_ns_per_marker"] = result("ib/" + model + "/forces_reference" + T1, "ns_per_marker");
     j["ns_per_marker"] = total;
     j["ns_per_marker_1thread"] = total1;
     nlohmann::json& s = out["spectral"][model];
     // At the most threads (no suffix) and at 1 thread ("_1thread").
     for (const auto& [at, suffix] : {std::pair{T, std::string()}, std::pair{T1, std::string("_1thread")}}) {
-      const double step = 1e3 * get("spectral/" + model + "/step" + at, "");
-      const double ffts = 1e3 * get("spectral/" + model + "/ffts" + at, "");
+      const double step = 1e3 * result("spectral/" + model + "/step" + at, "");
+      const double ffts = 1e3 * result("spectral/" + model + "/ffts" + at, "");
       s["step_ms" + suffix] = step;
       s["ffts_ms" + suffix] = ffts;
       s["step_over_ffts" + suffix] = step / ffts;
-      s["step_over_ffts_interleaved" + suffix] = get("spectral/" + model + "/interleaved" + at, "step_over_ffts");
+      s["step_over_ffts_interleaved" + suffix] = result("spectral/" + model + "/interleaved" + at, "step_over_ffts");
     }
   }
-  // The cores one by one: the same one-thread step pinned to each.
+}
+
+/// The cores one by one: the same one-thread step pinned to each.
+void cores_json(nlohmann::json& out, const std::vector<int>& cpus) {
   {
     nlohmann::json& c = out["cores"];
     c["cpus"] = cpus;
     std::vector<double> ms;
-    for (int cpu : cpus) ms.push_back(1e3 * get("core/" + std::to_string(cpu), ""));
+    for (int cpu : cpus) ms.push_back(1e3 * result("core/" + std::to_string(cpu), ""));
     c["d2q9_512x128_step_ms"] = ms;
     double lo = INFINITY, hi = 0.0;
     for (double m : ms) {
@@ -545,13 +524,10 @@ int main(int argc, char** argv) {
     }
     c["slowest_over_fastest"] = ms.empty() ? nlohmann::json(nullptr) : nlohmann::json(hi / lo);
   }
-  // The headline: spreading plus interpolation plus stencils per marker, tank2d.
-  out["ib"]["ns_per_marker"] = out["ib"]["tank2d"]["ns_per_marker"];
+}
 
-  if (json) {
-    std::printf("%s\n", out.dump(2).c_str());
-    return 0;
-  }
+/// The table of the results (without --json).
+void print_table(const nlohmann::json& out, int tmax) {
   fmt::print("vpump_bench: {} thread(s), FMA {}\n", tmax, lbm::compiled_with_fma() ? "on" : "off");
   fmt::print("  STREAM triad            {:8.1f} GB/s ({:.1f} on 1 thread)\n", out["stream_triad_gbs"].get<double>(),
              out["stream_triad_gbs_1thread"].get<double>());
@@ -617,5 +593,57 @@ int main(int argc, char** argv) {
     fmt::print("  cores: the D2Q9 512x128 step on one thread pinned to each, ms: {}; the slowest {:.2f}x the fastest\n",
                each, c["slowest_over_fastest"].get<double>());
   }
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  bool json = false, quick = false;
+  std::vector<char*> args{argv[0]};
+  for (int i = 1; i < argc; ++i) {
+    const std::string a = argv[i];
+    if (a == "--json") json = true;
+    else if (a == "--quick") quick = true;
+    else if (a == "-h" || a == "--help") {
+      std::printf("vpump_bench [--json] [--quick] [Google Benchmark options]\n"
+                  "  --json   print the results as JSON instead of the table\n"
+                  "  --quick  skip the out-of-cache LBM grids (for a smoke test)\n");
+      return 0;
+    } else args.push_back(argv[i]);
+  }
+  int bargc = static_cast<int>(args.size());
+  benchmark::Initialize(&bargc, args.data());
+  if (benchmark::ReportUnrecognizedArguments(bargc, args.data())) return 2;
+
+  const int tmax = max_threads();
+  std::vector<int> threads{1};
+  if (tmax > 1) threads.push_back(tmax);
+  const double min_time = quick ? 0.01 : 0.5;
+  if (quick) size_divisor = 16;
+  const std::vector<int> cpus = allowed_cpus();
+  register_cases(threads, min_time, quick, cpus);
+
+  std::fprintf(stderr, "vpump_bench: %d thread(s) at most; wall time per iteration:\n", tmax);
+  Collector collector;
+  benchmark::RunSpecifiedBenchmarks(&collector);
+  benchmark::Shutdown();
+
+  nlohmann::json out;
+  out["threads_max"] = tmax;
+  out["fma"] = lbm::compiled_with_fma();
+  const std::string T = "/threads:" + std::to_string(tmax), T1 = "/threads:1";
+  out["stream_triad_gbs"] = result("triad" + T, "gbs");
+  out["stream_triad_gbs_1thread"] = result("triad" + T1, "gbs");
+  lattice_json(out, T, T1, quick);
+  ib_and_spectral_json(out, T, T1);
+  cores_json(out, cpus);
+  // The headline: spreading plus interpolation plus stencils per marker, tank2d.
+  out["ib"]["ns_per_marker"] = out["ib"]["tank2d"]["ns_per_marker"];
+
+  if (json) {
+    std::printf("%s\n", out.dump(2).c_str());
+    return 0;
+  }
+  print_table(out, tmax);
   return 0;
 }

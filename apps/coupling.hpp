@@ -187,9 +187,12 @@ class LbmCoupling {
     const long n = static_cast<long>(force_.size());
 #pragma omp parallel for schedule(static) if (static_cast<std::size_t>(s_.size()) >= kParallelMarkers)
     for (long i = 0; i < n; ++i) fk[i] = fk[i] * scale;
-    // The spreading marks its nodes: the next step's interpolation reads the same ones.
+    // The moments the next step makes: the always-needed ones and those at
+    // the stencils' nodes, which this spreading writes and the next step's
+    // interpolation reads.
     needed_ = always_needed_;
-    spread(stencils_, force_, s_.measure, f, needed_.data());
+    mark_stencil_nodes(stencils_, needed_.data());
+    spread(stencils_, force_, s_.measure, f);
   }
   // The moments everywhere, or only where the next step's interpolation and
   // the diagnostics read them; the force, nonzero on the stencils only, is

@@ -126,7 +126,7 @@ enum class LbmCase { fast, plain, sweep, needed };
 
 /// One byte per node of `grid`, 1 at the nodes of the model's IB stencils
 /// (what a run's partial step makes the moments at, the sections' few
-/// columns aside), marked as the coupling marks them: by the spreading.
+/// columns aside), marked as the coupling marks them.
 template <int D>
 std::vector<std::uint8_t> model_stencil_nodes(const Grid<D>& grid);
 
@@ -180,10 +180,8 @@ std::vector<std::uint8_t> model_stencil_nodes(const Grid<D>& grid) {
   else c = loop3d_case();
   if (c.grid.cells != grid.cells) throw std::logic_error("vpump_bench: the needed-moments case runs on the model's grid");
   const Stencils<D> st(make_kernel(KernelKind::cosine4), c.grid, c.s.position);
-  VectorField<D> scratch(c.grid);
   std::vector<std::uint8_t> mark(c.grid.storage_size(), 0);
-  const Points<D> zero = Points<D>::Zero(D, c.s.position.cols());
-  spread(st, zero, c.s.measure, scratch, mark.data());
+  mark_stencil_nodes(st, mark.data());
   return mark;
 }
 
@@ -232,12 +230,16 @@ void ib_after_step(benchmark::State& state, IbCase<D> (*make)(), int part) {
   // Forces small enough that the fluid stays near rest however many steps run.
   const Points<D> F = 1e-9 * Points<D>::Random(D, c.s.position.cols());
   std::vector<std::uint8_t> needed(c.grid.storage_size(), 0);
-  spread(st, F, c.s.measure, fluid.force(), needed.data());
+  mark_stencil_nodes(st, needed.data());
+  spread(st, F, c.s.measure, fluid.force());
   Points<D> U;
   for (auto _ : state) {
     fluid.step(lbm::Fluid<L>::ForceAfter::clear, needed);
     const auto t0 = std::chrono::steady_clock::now();
-    if (part == 1) spread(st, F, c.s.measure, fluid.force(), needed.data());
+    if (part == 1) {
+      mark_stencil_nodes(st, needed.data());
+      spread(st, F, c.s.measure, fluid.force());
+    }
     else interpolate(st, fluid.velocity_where_needed(), U);
     state.SetIterationTime(std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count());
     benchmark::ClobberMemory();

@@ -1,77 +1,118 @@
 #pragma once
-// Delta kernels delta_h(x) = prod_d phi(x_d / h) / h (spec/model.md §1).
-// Each kernel is a small functor with its support, selected by name.
-#include <array>
+// Delta kernels delta_h(x) = prod_d phi(x_d / h) / h (docs/model.md, the IB
+// interaction). Each kernel is a type that owns its 1D formula phi(r) (r in
+// meshwidths), its support, and its weights on the nodes around a coordinate:
+// for one coordinate, and for a block of them, where a kernel with a fast way
+// vectorises the block. DeltaKernel is the kernel chosen at run time by name;
+// the stencils, spreading and interpolation ask it for weights and never name
+// a kernel.
 #include <cmath>
 #include <string>
 #include <vector>
 
 namespace vpump {
 
+inline constexpr int max_kernel_support = 4;
+
+/// A block of coordinates s (in meshwidths) and, for each coordinate i, the
+/// first node first[i] of its stencil and the weights w[a][i] of the nodes
+/// first[i] + a, a < support. By weight index first, so that a block's
+/// weights are one vector loop.
+struct alignas(64) WeightBlock {
+  static constexpr int capacity = 64 * 3;  // 64 markers in 3D
+  double s[capacity];
+  int first[capacity];
+  double w[max_kernel_support][capacity];
+};
+
+/// A kernel's weights by its formula: first = floor(s - support / 2) + 1 and
+/// w[a] = phi(s - (first + a)). For the kernels with no faster way.
+template <class Kernel>
+struct WeightsByPhi {
+  static void weights(double s, int& first, double* w) {
+    first = static_cast<int>(std::floor(s - 0.5 * Kernel::support)) + 1;
+    for (int a = 0; a < Kernel::support; ++a) w[a] = Kernel::phi(s - (first + a));
+  }
+  /// The same for s[0..count) of the block.
+  static void block_weights(WeightBlock& b, int count) {
+    for (int i = 0; i < count; ++i) {
+      double w[max_kernel_support];
+      weights(b.s[i], b.first[i], w);
+      for (int a = 0; a < Kernel::support; ++a) b.w[a][i] = w[a];
+    }
+  }
+};
+
+/// Jung & Peskin's cosine kernel, phi(r) = (1 + cos(pi r / 2)) / 4 on |r| < 2.
+/// Its four weights at r = s - first in [1, 2) are (1 + cos(theta - a pi / 2)) / 4,
+/// theta = pi r / 2: one sine and one cosine give all four, by their Taylor
+/// series (plain arithmetic, so a block of coordinates is one vector loop,
+/// which a libm call is not).
+struct Cosine4 {
+  static constexpr int support = 4;
+  static double phi(double r);
+  static void weights(double s, int& first, double* w);
+  static void block_weights(WeightBlock& b, int count);
+};
+
+/// Peskin's standard 4-point kernel (Peskin 2002, Eq. 6.27).
+struct Peskin4 : WeightsByPhi<Peskin4> {
+  static constexpr int support = 4;
+  static double phi(double r);
+};
+
+/// The 3-point kernel of Roma, Peskin & Berger (1999).
+struct Roma3 : WeightsByPhi<Roma3> {
+  static constexpr int support = 3;
+  static double phi(double r);
+};
+
+/// The 2-point hat, phi(r) = 1 - |r| on |r| < 1 (linear interpolation).
+struct Linear2 : WeightsByPhi<Linear2> {
+  static constexpr int support = 2;
+  static double phi(double r);
+};
+
 enum class KernelKind { cosine4, peskin4, roma3, linear2 };
 
-/// sin and cos of phi for |phi| <= pi/4, by their Taylor series to phi^17 and
-/// phi^16 (truncation below 5e-17, so within an ulp or two of libm's). Plain
-/// arithmetic, so a loop over many markers vectorises, which a libm call does not.
-inline void sincos_octant(double phi, double& s, double& c) {
-  const double z = phi * phi;
-  s = phi * (1.0 + z * (-1.0 / 6 + z * (1.0 / 120 + z * (-1.0 / 5040 + z * (1.0 / 362880 + z * (-1.0 / 39916800 +
-      z * (1.0 / 6227020800.0 + z * (-1.0 / 1307674368000.0 + z * (1.0 / 355687428096000.0)))))))));
-  c = 1.0 + z * (-0.5 + z * (1.0 / 24 + z * (-1.0 / 720 + z * (1.0 / 40320 + z * (-1.0 / 3628800 +
-      z * (1.0 / 479001600 + z * (-1.0 / 87178291200.0 + z * (1.0 / 20922789888000.0))))))));
-}
+/// The kernel chosen at run time: one of the kernel types above, by its
+/// formula, support and weights. Default: the cosine kernel.
+class DeltaKernel {
+ public:
+  /// The kernel of type Kernel.
+  template <class Kernel>
+  static DeltaKernel of(KernelKind kind) {
+    DeltaKernel k;
+    k.kind = kind;
+    k.phi = &Kernel::phi;
+    k.support = Kernel::support;
+    k.one_ = &Kernel::weights;
+    k.block_ = &Kernel::block_weights;
+    return k;
+  }
 
-/// The cosine kernel's weights are (1 + cos(pi (r - a) / 2)) / 4 for a = 0..3,
-/// at r = s - first in [1, 2). The four cosines are cos(theta - a pi/2),
-/// theta = pi r / 2, so one sine and cosine give all of them: cos theta and
-/// sin theta, taken through phi = theta - 3 pi / 4, in [-pi/4, pi/4).
-inline void cosine4_cos_sin(double r, double& c, double& sn) {
-  double sp = 0.0, cp = 0.0;
-  sincos_octant(1.5707963267948966 * (r - 1.5), sp, cp);
-  constexpr double half_sqrt2 = 0.70710678118654752440;
-  c = -half_sqrt2 * (cp + sp);  // cos theta
-  sn = half_sqrt2 * (cp - sp);  // sin theta
-}
-/// The four weights at r = s - first in [1, 2).
-inline void cosine4_weights(double r, double* w) {
-  double c = 0.0, sn = 0.0;
-  cosine4_cos_sin(r, c, sn);
-  w[0] = 0.25 * (1.0 + c);
-  w[1] = 0.25 * (1.0 + sn);
-  w[2] = 0.25 * (1.0 - c);
-  w[3] = 0.25 * (1.0 - sn);
-}
-
-struct DeltaKernel {
   KernelKind kind = KernelKind::cosine4;
   /// phi(r), r in meshwidths.
-  double (*phi)(double) = nullptr;
+  double (*phi)(double) = &Cosine4::phi;
   /// Number of grid points with nonzero weight in each direction.
-  int support = 4;
+  int support = Cosine4::support;
 
   [[nodiscard]] std::string name() const;
   /// The grid points a marker at s (in meshwidths) touches in one direction:
-  /// first index and the `support` weights phi(s - i).
-  void weights(double s, int& first, double* w) const {
-    first = static_cast<int>(std::floor(s - 0.5 * support)) + 1;
-    if (kind == KernelKind::cosine4) {
-      cosine4_weights(s - first, w);
-      return;
-    }
-    for (int a = 0; a < support; ++a) w[a] = phi(s - (first + a));
-  }
+  /// the first index and the `support` weights phi(s - i).
+  void weights(double s, int& first, double* w) const { one_(s, first, w); }
+  /// The same for the coordinates b.s[0..count), count <= WeightBlock::capacity,
+  /// with the same bits coordinate by coordinate.
+  void weights(WeightBlock& b, int count) const { block_(b, count); }
+
+ private:
+  void (*one_)(double, int&, double*) = &Cosine4::weights;
+  void (*block_)(WeightBlock&, int) = &Cosine4::block_weights;
 };
 
 /// The kernel of that name, or InputError naming `key` and the accepted names.
 DeltaKernel make_kernel(const std::string& name, const std::string& key = "ib.kernel");
 DeltaKernel make_kernel(KernelKind kind);
 const std::vector<std::string>& kernel_names();
-
-inline constexpr int max_kernel_support = 4;
-
-double phi_cosine4(double r);
-double phi_peskin4(double r);
-double phi_roma3(double r);
-double phi_linear2(double r);
 
 }  // namespace vpump

@@ -3,6 +3,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 #include <numbers>
 #include <random>
 
@@ -183,11 +184,12 @@ TEST(Interaction, ColouredSpreadMatchesTheSerialOneAndIgnoresTheThreadCount3D) {
   check_coloured_spread<3>({12, 10, 17}, 20000);  // slabs along z: 4, the last one 5 wide
 }
 
-// The cosine kernel's stencils are made in vectorised blocks of markers
-// (Stencils::update_cosine4); they must be exactly the per-marker weights of
-// DeltaKernel::weights, and within 1e-15 of phi_cosine4 (libm's cosine), for
-// markers anywhere, in blocks that are full and a last one that is not.
-TEST(Interaction, BlockedCosineStencilsEqualThePerMarkerWeights) {
+// Stencils are made in blocks of markers, the cosine kernel's by one vector
+// loop per block (Cosine4::block_weights); they must be exactly the
+// per-marker weights of DeltaKernel::weights, and within 1e-15 of phi (for
+// the cosine kernel, libm's cosine), for markers anywhere, in blocks that
+// are full and a last one that is not; for every kernel.
+TEST(Interaction, BlockedStencilsEqualThePerMarkerWeights) {
   Grid<3> g;
   g.cells = {16, 12, 10};
   g.h = 0.3;
@@ -196,23 +198,25 @@ TEST(Interaction, BlockedCosineStencilsEqualThePerMarkerWeights) {
   Points<3> X(3, 64 * 3 + 17);
   for (Eigen::Index k = 0; k < X.cols(); ++k)
     for (int d = 0; d < 3; ++d) X(d, k) = u(rng);
-  const DeltaKernel kernel = make_kernel(KernelKind::cosine4);
-  const std::array<double, 3> offset{0.5, 0.0, 0.25};
-  const Stencils<3> st(kernel, g, X, offset);
-  double worst = 0.0;
-  for (Eigen::Index k = 0; k < X.cols(); ++k)
-    for (int d = 0; d < 3; ++d) {
-      const double s = X(d, k) / g.h - offset[d];
-      int first = 0;
-      double w[max_kernel_support];
-      kernel.weights(s, first, w);
-      for (int a = 0; a < 4; ++a) {
-        EXPECT_EQ(st[k].node[d][a], g.wrap(first + a, d));
-        EXPECT_EQ(st[k].w[d][a], w[a]) << "marker " << k << " direction " << d;
-        worst = std::max(worst, std::abs(w[a] - phi_cosine4(s - (first + a))));
+  for (const auto& name : kernel_names()) {
+    const DeltaKernel kernel = make_kernel(name);
+    const std::array<double, 3> offset{0.5, 0.0, 0.25};
+    const Stencils<3> st(kernel, g, X, offset);
+    double worst = 0.0;
+    for (Eigen::Index k = 0; k < X.cols(); ++k)
+      for (int d = 0; d < 3; ++d) {
+        const double s = X(d, k) / g.h - offset[d];
+        int first = 0;
+        double w[max_kernel_support];
+        kernel.weights(s, first, w);
+        for (int a = 0; a < kernel.support; ++a) {
+          EXPECT_EQ(st[k].node[d][a], g.wrap(first + a, d)) << name;
+          EXPECT_EQ(st[k].w[d][a], w[a]) << name << " marker " << k << " direction " << d;
+          worst = std::max(worst, std::abs(w[a] - kernel.phi(s - (first + a))));
+        }
       }
-    }
-  EXPECT_LT(worst, 1e-15);
+    EXPECT_LT(worst, 1e-15) << name;
+  }
 }
 
 namespace {
@@ -369,7 +373,7 @@ void curve_markers(const Grid<D>& g, std::mt19937& rng, Points<D>& X, Points<D>&
 /// the same markers one at a time in the same coloured order
 /// (for_each_marker_coloured with spread_marker, and for_each_node for a MAC
 /// component): the same terms in the same order at every node, so the same
-/// bits, and the same marks; on 1 and 2 threads.
+/// bits; and mark_stencil_nodes marks every stencil's nodes; on 1 and 2 threads.
 template <int D>
 void check_spread_runs(std::array<int, D> cells) {
   Grid<D> g;
@@ -403,7 +407,8 @@ void check_spread_runs(std::array<int, D> cells) {
   VectorField<D> ref(g);
   std::vector<std::uint8_t> ref_mark(g.storage_size(), 0);
   const auto fr = components(ref);
-  for_each_marker_coloured(st, [&](std::size_t k) { spread_marker<D>(st, F, dA, inv_hd, fr, k, ref_mark.data()); });
+  for_each_marker_coloured(st, [&](std::size_t k) { spread_marker<D>(st, F, dA, inv_hd, fr, k); });
+  for (std::size_t k = 0; k < st.size(); ++k) st.for_each_node(k, [&](std::size_t idx, double) { ref_mark[idx] = 1; });
   MacStencils<D> mac;
   mac.update(kernel, g, X);
   VectorField<D> mac_ref(g);
@@ -416,7 +421,8 @@ void check_spread_runs(std::array<int, D> cells) {
     omp_set_num_threads(threads);
     VectorField<D> f(g), mac_f(g);
     std::vector<std::uint8_t> mark(g.storage_size(), 0);
-    spread(st, F, dA, f, mark.data());
+    mark_stencil_nodes(st, mark.data());
+    spread(st, F, dA, f);
     spread(mac, F, dA, mac_f);
     ASSERT_EQ(mark, ref_mark) << threads << " threads";
     double largest = 0.0;
@@ -435,3 +441,59 @@ void check_spread_runs(std::array<int, D> cells) {
 TEST(Interaction, SpreadInRunsEqualsOneMarkerAtATimeAtAnyThreadCount2D) { check_spread_runs<2>({64, 48}); }
 
 TEST(Interaction, SpreadInRunsEqualsOneMarkerAtATimeAtAnyThreadCount3D) { check_spread_runs<3>({32, 40, 16}); }
+
+namespace {
+/// mark_stencil_nodes marks exactly the nodes of the stencils (for_each_node's,
+/// whatever their weight), on 1 and 2 threads, adding to what the mask held;
+/// the spreading writes no node outside them, and the interpolation reads
+/// none (a NaN there would reach U).
+template <int D>
+void check_marked_nodes(std::array<int, D> cells, const char* kernel_name) {
+  Grid<D> g;
+  g.cells = cells;
+  g.h = 0.25;
+  std::mt19937 rng(31);
+  Points<D> X, F;
+  Eigen::VectorXd dA;
+  curve_markers(g, rng, X, F, dA);  // runs of the same rows, and stencils that wrap
+  const Stencils<D> st(make_kernel(kernel_name), g, X);
+  std::vector<std::uint8_t> nodes(g.storage_size(), 0);
+  for (std::size_t k = 0; k < st.size(); ++k) st.for_each_node(k, [&](std::size_t idx, double) { nodes[idx] = 1; });
+  std::size_t free = 0;  // a node off the stencils, marked before
+  while (nodes[free]) ++free;
+  std::vector<std::uint8_t> expected = nodes;
+  expected[free] = 1;
+  for (int threads : {1, 2}) {
+    omp_set_num_threads(threads);
+    std::vector<std::uint8_t> mask(g.storage_size(), 0);
+    mask[free] = 1;
+    mark_stencil_nodes(st, mask.data());
+    ASSERT_EQ(mask, expected) << kernel_name << ", " << threads << " threads";
+  }
+  omp_set_num_threads(2);
+  VectorField<D> f(g), u(g);
+  spread(st, F, dA, f);
+  const double nan = std::numeric_limits<double>::quiet_NaN();
+  std::size_t inside = 0;
+  for (int d = 0; d < D; ++d)
+    for (std::size_t i = 0; i < g.storage_size(); ++i) {
+      if (!nodes[i]) ASSERT_EQ(f.component(d)[i], 0.0) << kernel_name << ": spread wrote node " << i << " unmarked";
+      u.component(d)[i] = nodes[i] ? 1.0 : nan;
+      inside += nodes[i];
+    }
+  EXPECT_GT(inside, 0u);
+  EXPECT_LT(inside, D * g.storage_size());
+  Points<D> U;
+  interpolate(st, u, U);
+  for (Eigen::Index k = 0; k < U.cols(); ++k)
+    for (int d = 0; d < D; ++d) ASSERT_NEAR(U(d, k), 1.0, 1e-14) << kernel_name << ": interpolation read an unmarked node";
+}
+}  // namespace
+
+TEST(Interaction, MarkedNodesAreTheStencilsNodes2D) {
+  for (const auto& name : kernel_names()) check_marked_nodes<2>({64, 48}, name.c_str());
+}
+
+TEST(Interaction, MarkedNodesAreTheStencilsNodes3D) {
+  for (const auto& name : kernel_names()) check_marked_nodes<3>({32, 40, 16}, name.c_str());
+}

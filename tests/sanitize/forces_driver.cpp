@@ -75,7 +75,8 @@ int check_spread(Structure<D> s, const Grid<D>& grid, const char* name) {
   std::vector<std::uint8_t> ref_mark(grid.storage_size(), 0);
   const auto fr = components(ref);
   omp_set_num_threads(1);
-  for_each_marker_coloured(st, [&](std::size_t k) { spread_marker<D>(st, F, s.measure, inv_hd, fr, k, ref_mark.data()); });
+  for_each_marker_coloured(st, [&](std::size_t k) { spread_marker<D>(st, F, s.measure, inv_hd, fr, k); });
+  for (std::size_t k = 0; k < st.size(); ++k) st.for_each_node(k, [&](std::size_t i, double) { ref_mark[i] = 1; });
   for (int a = 0; a < D; ++a)
     for_each_marker_coloured(mac.component[a], [&](std::size_t k) {
       const double amount = F(a, k) * s.measure(k) * inv_hd;
@@ -86,7 +87,8 @@ int check_spread(Structure<D> s, const Grid<D>& grid, const char* name) {
     omp_set_num_threads(threads);
     VectorField<D> f(grid), mac_f(grid);
     std::vector<std::uint8_t> mark(grid.storage_size(), 0);
-    spread(st, F, s.measure, f, mark.data());
+    mark_stencil_nodes(st, mark.data());
+    spread(st, F, s.measure, f);
     spread(mac, F, s.measure, mac_f);
     bad += !same_fields(f, ref) || mark != ref_mark || !same_fields(mac_f, mac_ref);
   }

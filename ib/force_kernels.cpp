@@ -120,28 +120,31 @@ StructureForces<D>::StructureForces(const Structure<D>& s)
 }
 
 template <int D>
-void StructureForces<D>::recognise_tube(const Structure<D>& s) {
+bool StructureForces<D>::tube_layout(const Structure<D>& s, int& nc, int& rings) const {
   const int n = points_;
-  if (n < 9 || links_ != 2 * static_cast<std::size_t>(n) || (bends_ != 0 && bends_ != links_)) return;
-  const int nc = s.links[1].j;  // point 0's axial link reaches point nc
-  if (nc < 3 || n % nc != 0 || n / nc < 3) return;
-  const int rings = n / nc;
+  if (n < 9 || links_ != 2 * static_cast<std::size_t>(n) || (bends_ != 0 && bends_ != links_)) return false;
+  nc = s.links[1].j;  // point 0's axial link reaches point nc
+  if (nc < 3 || n % nc != 0 || n / nc < 3) return false;
+  rings = n / nc;
   auto id = [&](int a, int c) { return ((a + rings) % rings) * nc + (c + nc) % nc; };
   for (int k = 0; k < n; ++k) {
     const int a = k / nc, c = k % nc;
     const Link& r = s.links[2 * static_cast<std::size_t>(k)];
     const Link& x = s.links[2 * static_cast<std::size_t>(k) + 1];
-    if (r.i != k || r.j != id(a, c + 1) || x.i != k || x.j != id(a + 1, c)) return;
+    if (r.i != k || r.j != id(a, c + 1) || x.i != k || x.j != id(a + 1, c)) return false;
     if (bends_ == 0) continue;
     const Bend& br = s.bends[2 * static_cast<std::size_t>(k)];
     const Bend& bx = s.bends[2 * static_cast<std::size_t>(k) + 1];
     if (br.i != id(a, c - 1) || br.j != k || br.k != id(a, c + 1) || bx.i != id(a - 1, c) || bx.j != k ||
         bx.k != id(a + 1, c))
-      return;
+      return false;
   }
+  return true;
+}
 
-  // Each point's terms in the plain loops' order: links by index, then bends.
-  std::vector<Listed> all(static_cast<std::size_t>(n));
+template <int D>
+auto StructureForces<D>::listed_terms(const Structure<D>& s, int nc, int rings) const -> std::vector<Listed> {
+  std::vector<Listed> all(static_cast<std::size_t>(points_));
   auto term = [&](std::size_t owner_item, bool bend, int point, Role role) {
     const int owner = static_cast<int>(owner_item / 2);
     const bool axial = owner_item % 2 == 1;
@@ -162,28 +165,38 @@ void StructureForces<D>::recognise_tube(const Structure<D>& s) {
     term(b, true, s.bends[b].j, add_twice);
     term(b, true, s.bends[b].k, subtract);
   }
-  // The order of most points (those away from the ends of the rings and from
-  // the first and last ring): the one the vectors sum in.
-  auto common = [&](int c) {
-    Listed l;
-    l.c = c;
-    const std::array<Term, 10> t = {{{axial_link, subtract, -1, c},
-                                     {ring_link, subtract, 0, c - 1},
-                                     {ring_link, add, 0, c},
-                                     {axial_link, add, 0, c},
-                                     {axial_bend, subtract, -1, c},
-                                     {ring_bend, subtract, 0, c - 1},
-                                     {ring_bend, add_twice, 0, c},
-                                     {axial_bend, add_twice, 0, c},
-                                     {ring_bend, subtract, 0, c + 1},
-                                     {axial_bend, subtract, 1, c}}};
-    l.count = bends_ == 0 ? 4 : 10;
-    std::copy(t.begin(), t.begin() + l.count, l.terms.begin());
-    return l;
-  };
+  return all;
+}
+
+template <int D>
+auto StructureForces<D>::common_terms(int c) const -> Listed {
+  Listed l;
+  l.c = c;
+  const std::array<Term, 10> t = {{{axial_link, subtract, -1, c},
+                                   {ring_link, subtract, 0, c - 1},
+                                   {ring_link, add, 0, c},
+                                   {axial_link, add, 0, c},
+                                   {axial_bend, subtract, -1, c},
+                                   {ring_bend, subtract, 0, c - 1},
+                                   {ring_bend, add_twice, 0, c},
+                                   {axial_bend, add_twice, 0, c},
+                                   {ring_bend, subtract, 0, c + 1},
+                                   {axial_bend, subtract, 1, c}}};
+  l.count = bends_ == 0 ? 4 : 10;
+  std::copy(t.begin(), t.begin() + l.count, l.terms.begin());
+  return l;
+}
+
+template <int D>
+void StructureForces<D>::recognise_tube(const Structure<D>& s) {
+  int nc = 0, rings = 0;
+  if (!tube_layout(s, nc, rings)) return;
+  // Each point's terms in the plain loops' order: links by index, then bends.
+  const std::vector<Listed> all = listed_terms(s, nc, rings);
   auto same = [](const Listed& a, const Listed& b) {
     return a.count == b.count && std::equal(a.terms.begin(), a.terms.begin() + a.count, b.terms.begin());
   };
+  auto common = [&](int a, int c) { return same(all[static_cast<std::size_t>(a * nc + c)], common_terms(c)); };
   tube_.rings = rings;
   tube_.ring = nc;
   tube_.bends = bends_ != 0;
@@ -191,15 +204,15 @@ void StructureForces<D>::recognise_tube(const Structure<D>& s) {
   tube_.hi.assign(static_cast<std::size_t>(rings), 0);
   tube_.first.assign(static_cast<std::size_t>(rings) + 1, 0);
   for (int a = 0; a < rings; ++a) {
-    // The longest run of points in the common order goes by vectors.
+    // The longest run of points in the common order (common_terms) goes by vectors.
     int best_lo = 0, best_hi = 0;
     for (int c = 0; c < nc;) {
-      if (!same(all[static_cast<std::size_t>(a * nc + c)], common(c))) {
+      if (!common(a, c)) {
         ++c;
         continue;
       }
       int e = c;
-      while (e < nc && same(all[static_cast<std::size_t>(a * nc + e)], common(e))) ++e;
+      while (e < nc && common(a, e)) ++e;
       if (e - c > best_hi - best_lo) best_lo = c, best_hi = e;
       c = e;
     }
@@ -244,167 +257,274 @@ void StructureForces<D>::compute(const Structure<D>& s, Points<D>& F) {
   compute_any(s, F.data());
 }
 
+/// One thread's sweep over its rings [a0, a1) of a tube (compute_tube). Its
+/// buffers, D x nc each (by component): 5 rings of positions, 2 of axial
+/// pulls, 3 of axial bend terms (each kept while the rings after it need
+/// it), 1 of ring pulls, of ring bend terms and of sums for the ring being
+/// summed, and 3 of scratch; and (D + 1) nc of the links' and bends' constants.
+template <int D>
+class StructureForces<D>::RingSweep {
+ public:
+  RingSweep(const Tube& tube, const Arrays<D>& arr, int a0, std::vector<double>& w)
+      : tube_(tube), arr_(arr), R_(tube.rings), nc_(tube.ring), a0_(a0),
+        slab_(static_cast<std::size_t>(D) * static_cast<std::size_t>(tube.ring)) {
+    w.resize(17 * slab_ + static_cast<std::size_t>(nc_));
+    pos_ = w.data();         // 5 slabs: rings r, by (r - a0 + 2) % 5
+    pa_ = pos_ + 5 * slab_;  // 2 slabs: axial pulls of ring r, by (r - a0 + 1) % 2
+    ga_ = pa_ + 2 * slab_;   // 3 slabs: axial bend terms of ring r, by (r - a0 + 1) % 3
+    pr_ = ga_ + 3 * slab_;   // ring pulls of the ring being summed
+    gr_ = pr_ + slab_;       // ring bend terms of it
+    sum_ = gr_ + slab_;      // its points' S
+    dx_ = sum_ + slab_;      // differences
+    prev_ = dx_ + slab_;     // a ring's positions one point back
+    next_ = prev_ + slab_;   // and one on
+    scratch_ = next_ + slab_;
+  }
+
+  /// F of the rings [a0, a1) into f; returns whether a link has zero length.
+  bool run(int a1, double* f) {
+    const bool with_bends = tube_.bends;
+    for (int r = a0_ - 2; r <= a0_ + 1; ++r) load(r);
+    axial_pulls(a0_ - 1, PA(a0_ - 1));
+    if (with_bends) {
+      axial_bends(a0_ - 1, GA(a0_ - 1));
+      axial_bends(a0_, GA(a0_));
+    }
+    for (int a = a0_; a < a1; ++a) {
+      load(a + 2);
+      axial_pulls(a, PA(a));
+      ring_pulls(a, pr_);
+      if (with_bends) {
+        axial_bends(a + 1, GA(a + 1));
+        ring_bends(a, gr_);
+      }
+      sum_common(a);
+      sum_listed(a);
+      // F = (0 + c_t (Z - X)) + S / dA for the ring, S from `sum` (by component).
+      const int base = a * nc_;
+      finish_points<D>(arr_, f, base, base + nc_, sum_, 1, nc_);
+    }
+    return zero_;
+  }
+
+ private:
+  double* P(int r) const { return pos_ + static_cast<std::size_t>((r - a0_ + 2) % 5) * slab_; }
+  double* PA(int r) const { return pa_ + static_cast<std::size_t>((r - a0_ + 1) % 2) * slab_; }
+  double* GA(int r) const { return ga_ + static_cast<std::size_t>((r - a0_ + 1) % 3) * slab_; }
+  int wrap(int r) const { return (r % R_ + R_) % R_; }
+
+  /// Ring r's positions, by component.
+  void load(int r) {
+    double* p = P(r);
+    const double* x = arr_.X + static_cast<std::size_t>(D) * static_cast<std::size_t>(wrap(r) * nc_);
+    const int nc = nc_;
+    for (int c = 0; c < nc; ++c)
+      for (int d = 0; d < D; ++d) p[d * nc + c] = x[D * c + d];
+  }
+  void pulls(const Link* first, double* out) { zero_ = zero_ || tube_pulls<D>(first, dx_, nc_, scratch_, out) == 0.0; }
+  void ring_pulls(int r, double* out) {
+    const double* p = P(r);
+    const int nc = nc_;
+    double* const dx = dx_;
+    for (int d = 0; d < D; ++d) {
+      for (int c = 0; c + 1 < nc; ++c) dx[d * nc + c] = p[d * nc + c + 1] - p[d * nc + c];
+      dx[d * nc + nc - 1] = p[d * nc] - p[d * nc + nc - 1];
+    }
+    pulls(arr_.links + 2 * static_cast<std::size_t>(wrap(r) * nc), out);
+  }
+  void axial_pulls(int r, double* out) {
+    const double *p = P(r), *q = P(r + 1);
+    double* const dx = dx_;
+    for (int i = 0; i < D * nc_; ++i) dx[i] = q[i] - p[i];
+    pulls(arr_.links + 2 * static_cast<std::size_t>(wrap(r) * nc_) + 1, out);
+  }
+  /// The terms of the bends b0 + 2 c centred on a ring.
+  void bend_terms(const double* pi, const double* pj, const double* pk, std::size_t b0, double* out) {
+    tube_bend_terms<D>(arr_.bends + b0, arr_.rest + D * b0, pi, pj, pk, nc_, scratch_, out);
+  }
+  void axial_bends(int r, double* out) {
+    bend_terms(P(r - 1), P(r), P(r + 1), 2 * static_cast<std::size_t>(wrap(r) * nc_) + 1, out);
+  }
+  void ring_bends(int r, double* out) {
+    const double* p = P(r);
+    const int nc = nc_;
+    for (int d = 0; d < D; ++d) {
+      const double* q = p + d * nc;
+      std::copy(q, q + nc - 1, prev_ + d * nc + 1);
+      prev_[d * nc] = q[nc - 1];
+      std::copy(q + 1, q + nc, next_ + d * nc);
+      next_[d * nc + nc - 1] = q[0];
+    }
+    bend_terms(prev_, p, next_, 2 * static_cast<std::size_t>(wrap(r) * nc), out);
+  }
+  /// S of ring a's points in the common order (Tube::lo, hi), by vectors.
+  void sum_common(int a) {
+    const double *pam = PA(a - 1), *pa0 = PA(a), *gam = GA(a - 1), *ga0 = GA(a), *gap = GA(a + 1);
+    const double *pr = pr_, *gr = gr_;
+    double* const sum = sum_;
+    const int nc = nc_;
+    const int lo = tube_.lo[static_cast<std::size_t>(a)], hi = tube_.hi[static_cast<std::size_t>(a)];
+    for (int d = 0; d < D; ++d) {
+      const int o = d * nc;
+      if (tube_.bends) {
+#pragma omp simd
+        for (int c = lo; c < hi; ++c) {
+          double S = 0.0 - pam[o + c];
+          S = S - pr[o + c - 1];
+          S = S + pr[o + c];
+          S = S + pa0[o + c];
+          S = S - gam[o + c];
+          S = S - gr[o + c - 1];
+          S = S + 2.0 * gr[o + c];
+          S = S + 2.0 * ga0[o + c];
+          S = S - gr[o + c + 1];
+          sum[o + c] = S - gap[o + c];
+        }
+      } else {
+#pragma omp simd
+        for (int c = lo; c < hi; ++c) {
+          double S = 0.0 - pam[o + c];
+          S = S - pr[o + c - 1];
+          S = S + pr[o + c];
+          sum[o + c] = S + pa0[o + c];
+        }
+      }
+    }
+  }
+  /// S of ring a's other points, by their listed terms.
+  void sum_listed(int a) {
+    const std::size_t l0 = static_cast<std::size_t>(tube_.first[static_cast<std::size_t>(a)]);
+    const std::size_t l1 = static_cast<std::size_t>(tube_.first[static_cast<std::size_t>(a) + 1]);
+    const int nc = nc_;
+    for (std::size_t li = l0; li < l1; ++li) {
+      const Listed& l = tube_.listed[li];
+      for (int d = 0; d < D; ++d) {
+        double S = 0.0;
+        for (int q = 0; q < l.count; ++q) {
+          const Term& tm = l.terms[static_cast<std::size_t>(q)];
+          const double* src = tm.kind == ring_link    ? pr_
+                              : tm.kind == ring_bend  ? gr_
+                              : tm.kind == axial_link ? PA(a + tm.ring)
+                                                      : GA(a + tm.ring);
+          const double v = src[d * nc + tm.c];
+          S = tm.role == add ? S + v : tm.role == subtract ? S - v : S + 2.0 * v;
+        }
+        sum_[d * nc + l.c] = S;
+      }
+    }
+  }
+
+  const Tube& tube_;
+  const Arrays<D>& arr_;
+  const int R_, nc_, a0_;
+  const std::size_t slab_;
+  double *pos_, *pa_, *ga_, *pr_, *gr_, *sum_, *dx_, *prev_, *next_, *scratch_;
+  bool zero_ = false;
+};
+
 template <int D>
 bool StructureForces<D>::compute_tube(const Structure<D>& s, double* const f) {
-  const int R = tube_.rings, nc = tube_.ring;
-  const bool with_bends = tube_.bends;
   const Arrays<D> arr(s);
-  const Link* const links = arr.links;
-  const Bend* const bends = arr.bends;
-  const double* const X = arr.X;
-  const double* const rest = arr.rest;
+  const int R = tube_.rings;
   const int threads = team_for(points_);
   const bool parallel = threads > 1;
-  // Per thread: 5 rings of positions, 2 of axial pulls, 3 of axial bend
-  // terms, 1 of ring pulls, of ring bend terms and of sums, and 3 of
-  // scratch, D x nc each (by component), and (D + 1) nc of constants.
-  const std::size_t slab = static_cast<std::size_t>(D) * static_cast<std::size_t>(nc);
   if (work_.size() < static_cast<std::size_t>(threads)) work_.resize(static_cast<std::size_t>(threads));
   bool zero_length = false;
 #pragma omp parallel num_threads(threads) if (parallel) reduction(|| : zero_length)
   {
+    // A team smaller than asked for (nested, or limited): its first thread does all.
     const int t = omp_get_thread_num();
     const bool whole = omp_get_num_threads() != threads;
     if (!whole || t == 0) {
       const int a0 = whole ? 0 : static_cast<int>(static_cast<long long>(R) * t / threads);
       const int a1 = whole ? R : static_cast<int>(static_cast<long long>(R) * (t + 1) / threads);
-      std::vector<double>& w = work_[static_cast<std::size_t>(t)];
-      w.resize(17 * slab + static_cast<std::size_t>(nc));
-      double* const pos = w.data();           // 5 slabs: rings r, by (r - a0 + 2) % 5
-      double* const pa = pos + 5 * slab;      // 2 slabs: axial pulls of ring r, by (r - a0 + 1) % 2
-      double* const ga = pa + 2 * slab;       // 3 slabs: axial bend terms of ring r, by (r - a0 + 1) % 3
-      double* const pr = ga + 3 * slab;       // ring pulls of the ring being summed
-      double* const gr = pr + slab;           // ring bend terms of it
-      double* const sum = gr + slab;          // its points' S
-      double* const dx = sum + slab;          // differences
-      double* const prev = dx + slab;         // a ring's positions one point back
-      double* const next = prev + slab;       // and one on
-      double* const scratch = next + slab;    // (D + 1) nc: the links' and bends' constants
-      auto P = [&](int r) { return pos + static_cast<std::size_t>((r - a0 + 2) % 5) * slab; };
-      auto PA = [&](int r) { return pa + static_cast<std::size_t>((r - a0 + 1) % 2) * slab; };
-      auto GA = [&](int r) { return ga + static_cast<std::size_t>((r - a0 + 1) % 3) * slab; };
-      auto wrap = [&](int r) { return (r % R + R) % R; };
-      auto load = [&](int r) {  // ring r's positions, by component
-        double* p = P(r);
-        const double* x = X + static_cast<std::size_t>(D) * static_cast<std::size_t>(wrap(r) * nc);
-        for (int c = 0; c < nc; ++c)
-          for (int d = 0; d < D; ++d) p[d * nc + c] = x[D * c + d];
-      };
-      bool zero = false;
-      auto pulls = [&](const Link* first, double* out) {
-        zero = zero || tube_pulls<D>(first, dx, nc, scratch, out) == 0.0;
-      };
-      auto ring_pulls = [&](int r, double* out) {
-        const double* p = P(r);
-        for (int d = 0; d < D; ++d) {
-          for (int c = 0; c + 1 < nc; ++c) dx[d * nc + c] = p[d * nc + c + 1] - p[d * nc + c];
-          dx[d * nc + nc - 1] = p[d * nc] - p[d * nc + nc - 1];
-        }
-        pulls(links + 2 * static_cast<std::size_t>(wrap(r) * nc), out);
-      };
-      auto axial_pulls = [&](int r, double* out) {
-        const double *p = P(r), *q = P(r + 1);
-        for (int i = 0; i < D * nc; ++i) dx[i] = q[i] - p[i];
-        pulls(links + 2 * static_cast<std::size_t>(wrap(r) * nc) + 1, out);
-      };
-      // The terms of the bends centred on ring r.
-      auto bend_terms = [&](const double* pi, const double* pj, const double* pk, std::size_t b0, double* out) {
-        tube_bend_terms<D>(bends + b0, rest + D * b0, pi, pj, pk, nc, scratch, out);
-      };
-      auto axial_bends = [&](int r, double* out) {
-        bend_terms(P(r - 1), P(r), P(r + 1), 2 * static_cast<std::size_t>(wrap(r) * nc) + 1, out);
-      };
-      auto ring_bends = [&](int r, double* out) {
-        const double* p = P(r);
-        for (int d = 0; d < D; ++d) {
-          const double* q = p + d * nc;
-          std::copy(q, q + nc - 1, prev + d * nc + 1);
-          prev[d * nc] = q[nc - 1];
-          std::copy(q + 1, q + nc, next + d * nc);
-          next[d * nc + nc - 1] = q[0];
-        }
-        bend_terms(prev, p, next, 2 * static_cast<std::size_t>(wrap(r) * nc), out);
-      };
-
-      for (int r = a0 - 2; r <= a0 + 1; ++r) load(r);
-      axial_pulls(a0 - 1, PA(a0 - 1));
-      if (with_bends) {
-        axial_bends(a0 - 1, GA(a0 - 1));
-        axial_bends(a0, GA(a0));
-      }
-      for (int a = a0; a < a1; ++a) {
-        load(a + 2);
-        axial_pulls(a, PA(a));
-        ring_pulls(a, pr);
-        if (with_bends) {
-          axial_bends(a + 1, GA(a + 1));
-          ring_bends(a, gr);
-        }
-        const double *pam = PA(a - 1), *pa0 = PA(a), *gam = GA(a - 1), *ga0 = GA(a), *gap = GA(a + 1);
-        // The common order (Tube::lo, hi), by vectors.
-        const int lo = tube_.lo[static_cast<std::size_t>(a)], hi = tube_.hi[static_cast<std::size_t>(a)];
-        for (int d = 0; d < D; ++d) {
-          const int o = d * nc;
-          if (with_bends) {
-#pragma omp simd
-            for (int c = lo; c < hi; ++c) {
-              double S = 0.0 - pam[o + c];
-              S = S - pr[o + c - 1];
-              S = S + pr[o + c];
-              S = S + pa0[o + c];
-              S = S - gam[o + c];
-              S = S - gr[o + c - 1];
-              S = S + 2.0 * gr[o + c];
-              S = S + 2.0 * ga0[o + c];
-              S = S - gr[o + c + 1];
-              sum[o + c] = S - gap[o + c];
-            }
-          } else {
-#pragma omp simd
-            for (int c = lo; c < hi; ++c) {
-              double S = 0.0 - pam[o + c];
-              S = S - pr[o + c - 1];
-              S = S + pr[o + c];
-              sum[o + c] = S + pa0[o + c];
-            }
-          }
-        }
-        // The others by their listed terms.
-        const std::size_t l0 = static_cast<std::size_t>(tube_.first[static_cast<std::size_t>(a)]);
-        const std::size_t l1 = static_cast<std::size_t>(tube_.first[static_cast<std::size_t>(a) + 1]);
-        for (std::size_t li = l0; li < l1; ++li) {
-          const Listed& l = tube_.listed[li];
-          for (int d = 0; d < D; ++d) {
-            double S = 0.0;
-            for (int q = 0; q < l.count; ++q) {
-              const Term& tm = l.terms[static_cast<std::size_t>(q)];
-              const double* src = tm.kind == ring_link    ? pr
-                                  : tm.kind == ring_bend  ? gr
-                                  : tm.kind == axial_link ? PA(a + tm.ring)
-                                                          : GA(a + tm.ring);
-              const double v = src[d * nc + tm.c];
-              S = tm.role == add ? S + v : tm.role == subtract ? S - v : S + 2.0 * v;
-            }
-            sum[d * nc + l.c] = S;
-          }
-        }
-        // F = (0 + c_t (Z - X)) + S / dA for the ring, S from `sum` (by component).
-        const int base = a * nc;
-        finish_points<D>(arr, f, base, base + nc, sum, 1, nc);
-      }
+      RingSweep sweep(tube_, arr, a0, work_[static_cast<std::size_t>(t)]);
+      const bool zero = sweep.run(a1, f);
       zero_length = zero_length || zero;
     }
   }
   return !zero_length;
 }
 
+namespace {
+/// A thread's stretching terms for its points [p0, p1) of compute_any: the
+/// links of `runs` in chunks, the pull of each link to both its points that
+/// the thread owns, in link order, into the sums f.
+template <int D, class Runs>
+void add_link_terms(const Arrays<D>& arr, const Runs& runs, int p0, int p1, double* f) {
+  auto mine = [&](std::ptrdiff_t point) { return point >= p0 && point < p1; };
+  const double* const X = arr.X;
+  // Per link of a chunk: dX, then its pull.
+  double in[(D + 1) * kChunk], term[D * kChunk];
+  double* const dx = in;
+  for (const auto& run : runs) {
+    for (std::size_t l0 = run.begin; l0 < run.end; l0 += kChunk) {
+      const std::size_t n = std::min(kChunk, run.end - l0);
+      const Link* chunk = arr.links + l0;
+      // The loads by point index, one link at a time (the compiler's gathers
+      // are off on this CPU family, and then the arithmetic would not vectorise).
+      for (std::size_t l = 0; l < n; ++l) {
+        const std::ptrdiff_t i = chunk[l].i, j = chunk[l].j;
+        for (int d = 0; d < D; ++d) dx[d * kChunk + l] = X[D * j + d] - X[D * i + d];
+      }
+      double* const len_of = in + D * kChunk;
+#pragma omp simd
+      for (std::size_t l = 0; l < n; ++l) {
+        double sq = dx[l] * dx[l] + dx[kChunk + l] * dx[kChunk + l];
+        if constexpr (D == 3) sq = sq + dx[2 * kChunk + l] * dx[2 * kChunk + l];
+        const double len = std::sqrt(sq);
+        const double safe = len == 0.0 ? 1.0 : len;  // keeps a skipped lane finite
+        const double tension = chunk[l].stiffness * (safe / chunk[l].rest - 1.0);
+        const double per_length = tension / safe;
+        for (int d = 0; d < D; ++d) term[d * kChunk + l] = per_length * dx[d * kChunk + l];
+        len_of[l] = len;
+      }
+      for (std::size_t l = 0; l < n; ++l) {
+        if (len_of[l] == 0.0) continue;  // a zero length: the plain loop skips the link
+        const std::ptrdiff_t i = chunk[l].i, j = chunk[l].j;
+        if (mine(i))
+          for (int d = 0; d < D; ++d) f[D * i + d] += term[d * kChunk + l];
+        if (mine(j))
+          for (int d = 0; d < D; ++d) f[D * j + d] -= term[d * kChunk + l];
+      }
+    }
+  }
+}
+
+/// The same for the bending terms: the bends of `runs`, each bend's term g
+/// to its three points that the thread owns, in bend order.
+template <int D, class Runs>
+void add_bend_terms(const Arrays<D>& arr, const Runs& runs, int p0, int p1, double* f) {
+  auto mine = [&](std::ptrdiff_t point) { return point >= p0 && point < p1; };
+  const double* const X = arr.X;
+  double term[D * kChunk];
+  for (const auto& run : runs) {
+    for (std::size_t b0 = run.begin; b0 < run.end; b0 += kChunk) {
+      const std::size_t n = std::min(kChunk, run.end - b0);
+      const Bend* chunk = arr.bends + b0;
+      for (std::size_t b = 0; b < n; ++b) {
+        const std::ptrdiff_t i = chunk[b].i, j = chunk[b].j, k = chunk[b].k;
+        const double* r = arr.rest + D * (b0 + b);
+        for (int d = 0; d < D; ++d)
+          term[d * kChunk + b] = chunk[b].stiffness * (X[D * i + d] - 2.0 * X[D * j + d] + X[D * k + d] - r[d]);
+      }
+      for (std::size_t b = 0; b < n; ++b) {
+        const std::ptrdiff_t i = chunk[b].i, j = chunk[b].j, k = chunk[b].k;
+        if (mine(i))
+          for (int d = 0; d < D; ++d) f[D * i + d] -= term[d * kChunk + b];
+        if (mine(j))
+          for (int d = 0; d < D; ++d) f[D * j + d] += 2.0 * term[d * kChunk + b];
+        if (mine(k))
+          for (int d = 0; d < D; ++d) f[D * k + d] -= term[d * kChunk + b];
+      }
+    }
+  }
+}
+}  // namespace
+
 template <int D>
 void StructureForces<D>::compute_any(const Structure<D>& s, double* const f) {
   const Arrays<D> arr(s);
-  const Link* const links = arr.links;
-  const Bend* const bends = arr.bends;
-  const double* const X = arr.X;
-  const double* const rest = arr.rest;
   const int threads = team_for(points_);
   const bool parallel = threads > 1;
   const std::vector<Share>& all = shares(s, threads);
@@ -416,66 +536,10 @@ void StructureForces<D>::compute_any(const Structure<D>& s, double* const f) {
     if (!whole || t == 0) {
       const Share& sh = whole ? shares(s, 1)[0] : all[static_cast<std::size_t>(t)];
       const int p0 = sh.p0, p1 = sh.p1;
-      auto mine = [&](std::ptrdiff_t point) { return point >= p0 && point < p1; };
       // f holds S, the gradient sums, until finish_points.
       for (int k = D * p0; k < D * p1; ++k) f[k] = 0.0;
-
-      // Per link (bend) of a chunk: dX (the bend's excess), then its pull (g).
-      double in[(D + 1) * kChunk], term[D * kChunk];
-      double* const dx = in;
-      for (const Run& run : sh.links) {
-        for (std::size_t l0 = run.begin; l0 < run.end; l0 += kChunk) {
-          const std::size_t n = std::min(kChunk, run.end - l0);
-          const Link* chunk = links + l0;
-          // The loads by point index, one link at a time (the compiler's gathers
-          // are off on this CPU family, and then the arithmetic would not vectorise).
-          for (std::size_t l = 0; l < n; ++l) {
-            const std::ptrdiff_t i = chunk[l].i, j = chunk[l].j;
-            for (int d = 0; d < D; ++d) dx[d * kChunk + l] = X[D * j + d] - X[D * i + d];
-          }
-          double* const len_of = in + D * kChunk;
-#pragma omp simd
-          for (std::size_t l = 0; l < n; ++l) {
-            double sq = dx[l] * dx[l] + dx[kChunk + l] * dx[kChunk + l];
-            if constexpr (D == 3) sq = sq + dx[2 * kChunk + l] * dx[2 * kChunk + l];
-            const double len = std::sqrt(sq);
-            const double safe = len == 0.0 ? 1.0 : len;  // keeps a skipped lane finite
-            const double tension = chunk[l].stiffness * (safe / chunk[l].rest - 1.0);
-            const double per_length = tension / safe;
-            for (int d = 0; d < D; ++d) term[d * kChunk + l] = per_length * dx[d * kChunk + l];
-            len_of[l] = len;
-          }
-          for (std::size_t l = 0; l < n; ++l) {
-            if (len_of[l] == 0.0) continue;  // a zero length: the plain loop skips the link
-            const std::ptrdiff_t i = chunk[l].i, j = chunk[l].j;
-            if (mine(i))
-              for (int d = 0; d < D; ++d) f[D * i + d] += term[d * kChunk + l];
-            if (mine(j))
-              for (int d = 0; d < D; ++d) f[D * j + d] -= term[d * kChunk + l];
-          }
-        }
-      }
-      for (const Run& run : sh.bends) {
-        for (std::size_t b0 = run.begin; b0 < run.end; b0 += kChunk) {
-          const std::size_t n = std::min(kChunk, run.end - b0);
-          const Bend* chunk = bends + b0;
-          for (std::size_t b = 0; b < n; ++b) {
-            const std::ptrdiff_t i = chunk[b].i, j = chunk[b].j, k = chunk[b].k;
-            const double* r = rest + D * (b0 + b);
-            for (int d = 0; d < D; ++d)
-              term[d * kChunk + b] = chunk[b].stiffness * (X[D * i + d] - 2.0 * X[D * j + d] + X[D * k + d] - r[d]);
-          }
-          for (std::size_t b = 0; b < n; ++b) {
-            const std::ptrdiff_t i = chunk[b].i, j = chunk[b].j, k = chunk[b].k;
-            if (mine(i))
-              for (int d = 0; d < D; ++d) f[D * i + d] -= term[d * kChunk + b];
-            if (mine(j))
-              for (int d = 0; d < D; ++d) f[D * j + d] += 2.0 * term[d * kChunk + b];
-            if (mine(k))
-              for (int d = 0; d < D; ++d) f[D * k + d] -= term[d * kChunk + b];
-          }
-        }
-      }
+      add_link_terms<D>(arr, sh.links, p0, p1, f);
+      add_bend_terms<D>(arr, sh.bends, p0, p1, f);
       finish_points<D>(arr, f, p0, p1, f + D * p0, D, 1);
     }
   }

@@ -1,7 +1,7 @@
 #pragma once
-// Structure forces per unit Lagrangian measure (spec/model.md §1):
+// Structure forces per unit Lagrangian measure (docs/model.md, the structure):
 //   F = c_t (Z - X) - dE/dX,   E = 1/2 c_s Int (|X_s| - 1)^2 ds + 1/2 c_b Int |X_ss - X0_ss|^2 ds.
-// The bending force is -c_b X_ssss (restoring), the sign model.md §1 fixes.
+// The bending force is -c_b X_ssss (restoring), the sign docs/model.md fixes.
 // Discretely, each link carries E_l = 1/2 c_s L0 (|dX| / L0 - 1)^2 and the
 // force on point k is -(1 / dA_k) dE/dX_k, so F_k dA_k sums to the exact
 // gradient of the discrete energy (tested against finite differences).
@@ -94,7 +94,16 @@ class StructureForces {
     std::vector<int> first;      // per ring: its other points are listed_[first[a], first[a + 1])
     std::vector<Listed> listed;
   };
+  /// Whether the links and bends are a tube mesh's; its ring size nc and ring count.
+  bool tube_layout(const Structure<D>& s, int& nc, int& rings) const;
+  /// Each point's terms in the plain loops' order: links by index, then bends.
+  std::vector<Listed> listed_terms(const Structure<D>& s, int nc, int rings) const;
+  /// The terms of a point c of a ring in the common order: that of most
+  /// points (those away from the ends of the rings and from the first and
+  /// last ring), the one the vectors sum in.
+  Listed common_terms(int c) const;
   void recognise_tube(const Structure<D>& s);
+  class RingSweep;  // one thread's rings of compute_tube
   /// The tube's F; false (F incomplete) where a link has zero length, which
   /// the plain loops skip.
   bool compute_tube(const Structure<D>& s, double* f);

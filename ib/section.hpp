@@ -1,5 +1,5 @@
 #pragma once
-// Measurements on a tube cross-section (spec/model.md §2):
+// Measurements on a tube cross-section (docs/model.md):
 //   Q(t) = Int u_x dy between the current lower and upper walls at x,
 //   P(t) = the mean of p over the same segment.
 // Wall ordinates come from linear interpolation along each wall fiber;
@@ -44,7 +44,7 @@ inline SectionSample measure_section(const FlowSection& section, const Points<2>
   return measure_section(section, X, velocity.grid(), velocity.component(0), pressure.component(0));
 }
 
-// ---- loop3d (spec/model.md §3) ---------------------------------------------
+// ---- loop3d (docs/model.md) ------------------------------------------------
 //   Q(t) = Int u_y dA over the disk in the plane y = section.y bounded by the
 //   flux ring's current points, P(t) = the mean of p over the same disk.
 // The disk's centre is the ring's centroid and its radius the ring points' mean

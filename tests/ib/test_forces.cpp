@@ -1,5 +1,5 @@
 // Tether, stretching and bending forces equal minus the gradient of their
-// discrete energy; bending restores (spec/model.md §1: -c_b X_ssss).
+// discrete energy; bending restores (docs/model.md: -c_b X_ssss).
 #include <gtest/gtest.h>
 
 #include <cmath>

@@ -57,7 +57,7 @@ int team_for(int points) {
 template <int D>
 double tube_pulls(const Link* __restrict first, const double* __restrict dx, int nc, double* __restrict scratch,
                   double* __restrict out) {
-  // The links' constants in rows first (strided loads are not vectorised on this CPU family).
+  // The links' constants copied into rows first, so that the loop below reads them with unit stride.
   double* __restrict const stiffness = scratch;
   double* __restrict const rest = scratch + nc;
   for (int c = 0; c < nc; ++c) {
@@ -461,8 +461,8 @@ void add_link_terms(const Arrays<D>& arr, const Runs& runs, int p0, int p1, doub
     for (std::size_t l0 = run.begin; l0 < run.end; l0 += kChunk) {
       const std::size_t n = std::min(kChunk, run.end - l0);
       const Link* chunk = arr.links + l0;
-      // The loads by point index, one link at a time (the compiler's gathers
-      // are off on this CPU family, and then the arithmetic would not vectorise).
+      // The loads by point index, one link at a time, into rows: the
+      // arithmetic below then vectorises with unit-stride loads, not gathers.
       for (std::size_t l = 0; l < n; ++l) {
         const std::ptrdiff_t i = chunk[l].i, j = chunk[l].j;
         for (int d = 0; d < D; ++d) dx[d * kChunk + l] = X[D * j + d] - X[D * i + d];

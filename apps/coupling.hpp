@@ -1,9 +1,9 @@
 #pragma once
 // The two coupled IB methods, on any Structure<D> and one drive. The fluid is
-// the only difference between them; the structure code is shared.
+// the only difference between them; the structure side is shared.
 //
-//  LbmCoupling<L> (spec/model.md §5), one step:
-//    interpolate_velocity(); move_markers(); compute_forces(); spread_forces(); lbm_step();
+//  LbmCoupling<L> (docs/model.md, the LBM coupling), one step:
+//    interpolate_velocity(); move_markers(); stencils; compute_forces(); spread_forces(); lbm_step();
 //  SpectralCoupling<D> (Peskin 2002, §8, formally second order), one step:
 //    interpolate_velocity(u^n, X^n); move_markers(dt/2);        // X^{n+1/2}
 //    compute_forces(t + dt/2); spread_forces();                   // f^{n+1/2}
@@ -11,8 +11,6 @@
 //    fluid.full_step(f);  move the markers by dt from X^n;        // X^{n+1}
 #include <chrono>
 #include <functional>
-
-#include <omp.h>
 
 #include "core/grid.hpp"
 #include "geometry/structure.hpp"
@@ -29,131 +27,98 @@ template <int D>
 using TargetUpdate = std::function<void(double t, Points<D>& target)>;
 
 namespace detail {
-using Clock = std::chrono::steady_clock;
-inline double since(Clock::time_point t0) { return std::chrono::duration<double>(Clock::now() - t0).count(); }
 
-/// Runs a() and b(), which must not touch the same data, side by side on two
-/// threads if `parallel`, else one after the other. For the structures whose
-/// IB loops are serial (below kParallelMarkers markers): with a second thread
-/// the new positions' stencils and the forces at them are made at once.
-/// a() runs on the calling thread, so that what it writes (the stencils, read
-/// by the spreading and interpolation that follow there) stays in its cache.
-/// Nothing depends on the choice but the time.
-template <class A, class B>
-void concurrently(bool parallel, A&& a, B&& b) {
-  if (!parallel) {
-    a();
-    b();
-    return;
-  }
-#pragma omp parallel num_threads(2)
-  {
-    if (omp_get_thread_num() == 0) a();
-    else b();
-  }
-}
-
-/// Whether a step's IB makes the stencils and the forces side by side
-/// (concurrently): chosen by timing both ways in turns, since which is faster
-/// depends on the machine, and on a shared one it changes during a run (on
-/// the project's 2-core VM, tank2d's step was 17% faster with the overlap in
-/// one hour and 8% slower in the next: the hand-off of the positions and
-/// forces between the cores costs more or less). The results are the same
-/// either way; only the time differs.
-class OverlapTuner {
+/// What both couplings do on the structure side: the markers, their forces
+/// at the drive's targets, the velocity interpolated to them, the step count
+/// and the wall time the IB part of the steps takes.
+template <int D>
+class StructureSide {
  public:
-  /// Each tuning round times blocks of `block` steps, the two ways alternately,
-  /// `blocks` blocks each; a round starts every `period` steps.
-  static constexpr long block = 32, blocks = 4, period = 16384;
+  [[nodiscard]] long steps_done() const { return steps_; }
+  [[nodiscard]] double ib_seconds() const { return ib_seconds_; }
 
-  /// Sets whether the overlap is possible at all (a second thread, a
-  /// structure below kParallelMarkers).
-  void enable(bool possible) { possible_ = possible; }
-  /// The way to run this step.
-  [[nodiscard]] bool overlap() const {
-    if (!possible_) return false;
-    const long in_round = step_ % period;
-    if (in_round < 2 * block * blocks) return (in_round / block) % 2 == 1;  // tuning: alternate
-    return choice_;
+ protected:
+  StructureSide(Structure<D>& structure, TargetUpdate<D> drive) : s_(structure), drive_(std::move(drive)) {}
+
+  /// The targets at time t (the pump), then the markers' forces into force_.
+  void compute_forces(double t) {
+    if (drive_) drive_(t, s_.target);
+    forces_.compute(s_, force_);
   }
-  /// Records the IB time of the step just run the way overlap() said.
-  void record(double seconds) {
-    if (possible_) {
-      const long in_round = step_ % period;
-      if (in_round < 2 * block * blocks) {
-        total_[(in_round / block) % 2] += seconds;
-        if (in_round == 2 * block * blocks - 1) {
-          choice_ = total_[1] < total_[0];
-          total_[0] = total_[1] = 0.0;
-        }
-      }
-    }
-    ++step_;
+  /// Runs part() and adds its wall time to the IB time.
+  template <class Part>
+  void timed(Part&& part) {
+    const auto t0 = std::chrono::steady_clock::now();
+    part();
+    ib_seconds_ += std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  }
+  /// A restart's step count and IB time.
+  void restored_counts(long steps, double ib_seconds) {
+    steps_ = steps;
+    ib_seconds_ = ib_seconds;
   }
 
- private:
-  bool possible_ = false, choice_ = false;
-  long step_ = 0;
-  double total_[2] = {0.0, 0.0};
+  Structure<D>& s_;
+  StructureForces<D> forces_{s_};
+  TargetUpdate<D> drive_;
+  Points<D> velocity_, force_;
+  long steps_ = 0;
+  double ib_seconds_ = 0.0;
 };
 
-template <int D>
-bool overlap_possible(const Structure<D>& s) {
-  return omp_get_max_threads() > 1 && static_cast<std::size_t>(s.size()) < kParallelMarkers;
-}
 }  // namespace detail
 
 template <class L>
-class LbmCoupling {
+class LbmCoupling : public detail::StructureSide<L::D> {
+  using Side = detail::StructureSide<L::D>;
+  using Side::force_;
+  using Side::s_;
+  using Side::steps_;
+  using Side::velocity_;
+
  public:
   static constexpr int D = L::D;
   LbmCoupling(Structure<D>& structure, const Grid<D>& grid, const lbm::UnitConverter& units,
               lbm::CollisionParams collision, const DeltaKernel& kernel, TargetUpdate<D> drive)
-      : s_(structure), units_(units), kernel_(kernel), drive_(std::move(drive)), fluid_(grid, [&] {
+      : Side(structure, std::move(drive)), units_(units), kernel_(kernel), fluid_(grid, [&] {
           collision.tau = units.tau();
           return collision;
         }()),
-        always_needed_(grid.storage_size(), 0) {
+        diagnostic_nodes_(grid.storage_size(), 0) {
     stencils_.update(kernel_, grid, s_.position);
   }
 
   /// One step. With full_moments = false the fluid makes rho and u only
-  /// where the next step's IB and always_needed() read them (the rest when
+  /// where the next step's IB and diagnostic_nodes() read them (the rest when
   /// first asked for): for the steps after which no one reads the whole fields.
   void step(bool full_moments = true) {
-    const auto t0 = detail::Clock::now();
-    interpolate_velocity();
-    move_markers();
-    // The new positions' weights serve this step's spreading and the next
-    // step's interpolation; the forces need the positions only.
-    tuner_.enable(detail::overlap_possible(s_));
-    detail::concurrently(
-        tuner_.overlap(), [&] { stencils_.update(kernel_, fluid_.grid(), s_.position); }, [&] { compute_forces(); });
-    spread_forces();
-    const double ib = detail::since(t0);
-    tuner_.record(ib);
-    ib_seconds_ += ib;
+    this->timed([&] {
+      interpolate_velocity();
+      move_markers();
+      // The new positions' weights serve this step's spreading and the next
+      // step's interpolation; the forces need the positions only.
+      stencils_.update(kernel_, fluid_.grid(), s_.position);
+      this->compute_forces(time() + units_.dt());
+      spread_forces();
+    });
     lbm_step(full_moments);
     ++steps_;
   }
 
   [[nodiscard]] double time() const { return steps_ * units_.dt(); }
-  [[nodiscard]] long steps_done() const { return steps_; }
-  [[nodiscard]] double ib_seconds() const { return ib_seconds_; }
   [[nodiscard]] const lbm::Fluid<L>& fluid() const { return fluid_; }
   [[nodiscard]] const lbm::UnitConverter& units() const { return units_; }
   /// Nodes (one byte per storage node, set to 1) whose moments every step
   /// must make besides the stencils': the ones a diagnostic reads each step
   /// through velocity_where_needed() and density_where_needed().
-  std::vector<std::uint8_t>& always_needed() { return always_needed_; }
+  std::vector<std::uint8_t>& diagnostic_nodes() { return diagnostic_nodes_; }
   /// The fluid's state arrays (checkpoints); the structure is the caller's.
   StateArrays state() { return fluid_.state(); }
   /// After the state arrays and the structure were read back: the step count
   /// and the IB time reached, and the stencils of the restored positions.
   void restored(long steps, double ib_seconds) {
     fluid_.state_restored();
-    steps_ = steps;
-    ib_seconds_ = ib_seconds;
+    this->restored_counts(steps, ib_seconds);
     stencils_.update(kernel_, fluid_.grid(), s_.position);
   }
 
@@ -176,10 +141,6 @@ class LbmCoupling {
       x[i] = x[i] + dt * u[i];
     }
   }
-  void compute_forces() {
-    if (drive_) drive_(time() + units_.dt(), s_.target);
-    forces_.compute(s_, force_);
-  }
   void spread_forces() {
     auto& f = fluid_.force();  // zero: cleared on the last step's stencils, never set elsewhere
     const double scale = units_.force_density_to_lattice(1.0);
@@ -188,8 +149,8 @@ class LbmCoupling {
 #pragma omp parallel for schedule(static) if (static_cast<std::size_t>(s_.size()) >= kParallelMarkers)
     for (long i = 0; i < n; ++i) fk[i] = fk[i] * scale;
     // The spreading marks its nodes: the next step's interpolation reads the same ones.
-    needed_ = always_needed_;
-    spread(stencils_, force_, s_.measure, f, needed_.data());
+    moment_nodes_ = diagnostic_nodes_;
+    spread(stencils_, force_, s_.measure, f, moment_nodes_.data());
   }
   // The moments everywhere, or only where the next step's interpolation and
   // the diagnostics read them; the force, nonzero on the stencils only, is
@@ -197,68 +158,58 @@ class LbmCoupling {
   void lbm_step(bool full_moments) {
     constexpr auto clear = lbm::Fluid<L>::ForceAfter::clear;
     if (full_moments) fluid_.step(clear);
-    else fluid_.step(clear, needed_);
+    else fluid_.step(clear, moment_nodes_);
   }
 
-  Structure<D>& s_;
-  StructureForces<D> forces_{s_};
   lbm::UnitConverter units_;
   DeltaKernel kernel_;
-  TargetUpdate<D> drive_;
   lbm::Fluid<L> fluid_;
   Stencils<D> stencils_;
-  std::vector<std::uint8_t> always_needed_, needed_;
-  Points<D> velocity_, force_;
-  detail::OverlapTuner tuner_;
-  long steps_ = 0;
-  double ib_seconds_ = 0.0;
+  std::vector<std::uint8_t> diagnostic_nodes_;  // the diagnostics' nodes (diagnostic_nodes())
+  std::vector<std::uint8_t> moment_nodes_;      // the nodes whose moments this step makes: those and the stencils'
 };
 
 template <int D>
-class SpectralCoupling {
+class SpectralCoupling : public detail::StructureSide<D> {
+  using Side = detail::StructureSide<D>;
+  using Side::force_;
+  using Side::s_;
+  using Side::steps_;
+  using Side::velocity_;
+
  public:
   SpectralCoupling(Structure<D>& structure, const Grid<D>& grid, double rho, double nu, double dt,
                    const DeltaKernel& kernel, TargetUpdate<D> drive)
-      : s_(structure), kernel_(kernel), drive_(std::move(drive)), fluid_(grid, rho, nu, dt), force_field_(grid) {
+      : Side(structure, std::move(drive)), kernel_(kernel), fluid_(grid, rho, nu, dt), force_field_(grid) {
     stencils_.update(kernel_, grid, s_.position);
   }
 
   void step() {
     const double dt = fluid_.dt();
-    const auto t0 = detail::Clock::now();
-    interpolate_velocity(fluid_.velocity());
-    keep_and_move(0.5 * dt);
-    const double t_half = time() + 0.5 * dt;
-    tuner_.enable(detail::overlap_possible(s_));
-    detail::concurrently(
-        tuner_.overlap(), [&] { stencils_.update(kernel_, fluid_.grid(), s_.position); },
-        [&] { compute_forces(t_half); });
-    spread_forces();
-    const double ib = detail::since(t0);
-    tuner_.record(ib);
-    ib_seconds_ += ib;
+    this->timed([&] {
+      interpolate_velocity(fluid_.velocity());
+      keep_and_move(0.5 * dt);
+      stencils_.update(kernel_, fluid_.grid(), s_.position);
+      this->compute_forces(time() + 0.5 * dt);
+      spread_forces();
+    });
     const VectorField<D>& u_half = fluid_.half_step(force_field_);
-    const auto t1 = detail::Clock::now();
-    interpolate_velocity(u_half);
-    ib_seconds_ += detail::since(t1);
+    this->timed([&] { interpolate_velocity(u_half); });
     fluid_.full_step(force_field_);
-    const auto t2 = detail::Clock::now();
-    move_from_start(dt);
-    stencils_.update(kernel_, fluid_.grid(), s_.position);
-    ib_seconds_ += detail::since(t2);
+    this->timed([&] {
+      move_from_start(dt);
+      stencils_.update(kernel_, fluid_.grid(), s_.position);
+    });
     ++steps_;
   }
 
   [[nodiscard]] double time() const { return steps_ * fluid_.dt(); }
-  [[nodiscard]] long steps_done() const { return steps_; }
-  [[nodiscard]] double ib_seconds() const { return ib_seconds_; }
   spectral::Fluid<D>& fluid() { return fluid_; }
   [[nodiscard]] const spectral::Fluid<D>& fluid() const { return fluid_; }
   StateArrays state() { return fluid_.state(); }
   /// As LbmCoupling::restored.
   void restored(long steps, double ib_seconds) {
-    steps_ = steps;
-    ib_seconds_ = ib_seconds;
+    this->restored_counts(steps, ib_seconds);
     fluid_.state_restored();
     stencils_.update(kernel_, fluid_.grid(), s_.position);
   }
@@ -288,12 +239,8 @@ class SpectralCoupling {
 #pragma omp parallel for schedule(static) if (static_cast<std::size_t>(s_.size()) >= kParallelMarkers)
     for (long i = 0; i < n; ++i) x[i] = x0[i] + dt * u[i];
   }
-  void compute_forces(double t) {
-    if (drive_) drive_(t, s_.target);
-    forces_.compute(s_, force_);
-  }
   void spread_forces() {
-    // Cleared on all threads (the whole allocation, pads included: 6 MB for loop3d).
+    // Cleared on all threads (the whole allocation, pads included).
     double* const f = force_field_.component(0);
     const long n = static_cast<long>(force_field_.size_in_doubles());
 #pragma omp parallel for schedule(static) if (n >= 65536)
@@ -301,17 +248,11 @@ class SpectralCoupling {
     spread(stencils_, force_, s_.measure, force_field_);
   }
 
-  Structure<D>& s_;
-  StructureForces<D> forces_{s_};
   DeltaKernel kernel_;
-  TargetUpdate<D> drive_;
   spectral::Fluid<D> fluid_;
   VectorField<D> force_field_;
   MacStencils<D> stencils_;
-  Points<D> velocity_, force_, start_;
-  detail::OverlapTuner tuner_;
-  long steps_ = 0;
-  double ib_seconds_ = 0.0;
+  Points<D> start_;
 };
 
 }  // namespace vpump

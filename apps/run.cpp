@@ -416,7 +416,7 @@ class LbmSolver {
         units_(model.grid().h, lbm_dt(c, s, model.grid().h, u_ref_), s.viscosity / s.density, s.density),
         coupling_(model.structure(), model.grid(), units_, collision_, s.kernel, model.drive()),
         mass0_(coupling_.fluid().total_mass()) {
-    model.mark_section_nodes(model.grid(), coupling_.always_needed());
+    model.mark_section_nodes(model.grid(), coupling_.diagnostic_nodes());
   }
 
   [[nodiscard]] double dt() const { return units_.dt(); }

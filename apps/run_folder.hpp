@@ -1,5 +1,5 @@
 #pragma once
-// The run folder of spec/interface.md: created only after all input is valid.
+// The run folder (docs/design.md): created only after all input is valid.
 #include <string>
 #include <vector>
 

@@ -29,7 +29,7 @@ vpump_test(test_output output/test_output.cpp output/test_vortex.cpp output/test
 vpump_test(test_analysis analysis/test_loops.cpp)
 target_link_libraries(test_analysis PRIVATE vpump::analysis)
 vpump_test(test_spectral spectral/test_spectral.cpp)
-vpump_test(test_apps apps/test_bad_input.cpp apps/test_run.cpp)
+vpump_test(test_apps apps/test_bad_input.cpp apps/test_run.cpp apps/test_sections.cpp)
 target_link_libraries(test_output PRIVATE ${VTK_LIBRARIES} PkgConfig::HDF5)
 target_link_libraries(test_apps PRIVATE ${VTK_LIBRARIES})
 add_dependencies(test_apps vpump_lbm vpump_spectral)

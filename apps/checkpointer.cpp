@@ -55,8 +55,8 @@ void check_config(const CheckpointReader& r, const Config& config) {
 /// A restart continues the checkpoint's run in the checkpoint's own folder.
 std::string restart_folder(const RunOptions& options) {
   namespace fs = std::filesystem;
-  std::string folder = fs::path(options.restart).parent_path().string();
-  if (folder.empty()) folder = ".";
+  const fs::path parent = fs::path(options.restart).parent_path();
+  const std::string folder = parent.empty() ? std::string(".") : parent.string();
   std::error_code ec;
   if (!options.out.empty() && !fs::equivalent(options.out, folder, ec))
     throw InputError(fmt::format("--out {}: a restart continues in the checkpoint's run folder {}; accepted: that "

@@ -2,11 +2,10 @@
 # (the presets' jobs = 2) and the cores are never oversubscribed: a test runs
 # on one thread, beside another, unless its name contains "Thread". Those set
 # their own thread counts (1, 2, 3) and compare the bits; they run alone, on
-# both cores (PROCESSORS 2). With two 2-thread tests on 2 cores, OpenMP's
-# spinning barriers made small-grid tests 10-40x slower than alone here, and on
-# one CI machine a 2 s test timed out at 600 s. The timeouts (the presets'
-# 1200 s, and those below) are 20-100 times the tests' times here: they catch
-# a hang, not a slow or stalled machine.
+# both cores (PROCESSORS 2), since OpenMP's spinning barriers make small-grid
+# tests many times slower when more threads than cores spin. The timeouts (the
+# presets' 1200 s, and those below) are far above the tests' times: they catch
+# a hang, not a slow machine.
 include(GoogleTest)
 
 function(vpump_test name)

@@ -17,9 +17,20 @@
 #include "apps/loop3d_case.hpp"
 #include "apps/run_settings.hpp"
 #include "apps/schema.hpp"
+#include "apps/spectral_solver.hpp"
 #include "apps/tank2d_case.hpp"
 
 using namespace vpump;
+
+// The models and solvers satisfy the concepts the run loop is written
+// against; a capability a model lacks is absent, not a stub.
+static_assert(Model<Tank2DCase> && Model<Loop3DCase>);
+static_assert(HasTubeSections<Tank2DCase> && !HasTubeSections<Loop3DCase>);
+static_assert(HasCheckpointState<Loop3DCase> && !HasCheckpointState<Tank2DCase>);
+static_assert(Solver<LbmSolver<Tank2DCase>, Tank2DCase> && Solver<LbmSolver<Loop3DCase>, Loop3DCase>);
+static_assert(Solver<SpectralSolver<Tank2DCase>, Tank2DCase> && Solver<SpectralSolver<Loop3DCase>, Loop3DCase>);
+static_assert(MeasuresTubeSections<LbmSolver<Tank2DCase>, Tank2DCase> &&
+              !MeasuresTubeSections<LbmSolver<Loop3DCase>, Loop3DCase>);
 
 namespace {
 

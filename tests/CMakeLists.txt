@@ -2,11 +2,10 @@
 # (the presets' jobs = 2) and the cores are never oversubscribed: a test runs
 # on one thread, beside another, unless its name contains "Thread". Those set
 # their own thread counts (1, 2, 3) and compare the bits; they run alone, on
-# both cores (PROCESSORS 2). With two 2-thread tests on 2 cores, OpenMP's
-# spinning barriers made small-grid tests 10-40x slower than alone here, and on
-# one CI machine a 2 s test timed out at 600 s. The timeouts (the presets'
-# 1200 s, and those below) are 20-100 times the tests' times here: they catch
-# a hang, not a slow or stalled machine.
+# both cores (PROCESSORS 2), since OpenMP's spinning barriers make small-grid
+# tests many times slower when more threads than cores spin. The timeouts (the
+# presets' 1200 s, and those below) are far above the tests' times: they catch
+# a hang, not a slow machine.
 include(GoogleTest)
 
 function(vpump_test name)
@@ -29,7 +28,7 @@ vpump_test(test_output output/test_output.cpp output/test_vortex.cpp output/test
 vpump_test(test_analysis analysis/test_loops.cpp)
 target_link_libraries(test_analysis PRIVATE vpump::analysis)
 vpump_test(test_spectral spectral/test_spectral.cpp)
-vpump_test(test_apps apps/test_bad_input.cpp apps/test_run.cpp apps/test_tuner.cpp)
+vpump_test(test_apps apps/test_bad_input.cpp apps/test_run.cpp apps/test_sections.cpp)
 target_link_libraries(test_output PRIVATE ${VTK_LIBRARIES} PkgConfig::HDF5)
 target_link_libraries(test_apps PRIVATE ${VTK_LIBRARIES})
 add_dependencies(test_apps vpump_lbm vpump_spectral)

@@ -28,7 +28,7 @@ struct Loop3DCase {
   using Lattice = lbm::D3Q19;
   using Sample = DiskSample;                    // at the top tube's disk: Q, P, its radius and area
   static constexpr int flux_axis = 1;           // Q = Int u_y dA through the top tube's disk
-  static constexpr double spectral_dt = 0.001;  // the paper's step (docs/loop3d.md)
+  static constexpr double spectral_dt = 0.001;  // the paper's step (docs/model.md §6)
 
   Loop3D m;
   double volume0 = 0.0, volume = 0.0, max_drift = 0.0;

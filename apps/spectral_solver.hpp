@@ -1,6 +1,6 @@
 #pragma once
 // The spectral solver of a model: Peskin's IB method on the MAC grid
-// (docs/model.md; docs/spectral.md for its default dt); a Solver (apps/model_case.hpp).
+// (docs/model.md; docs/validation.md for its default dt); a Solver (apps/model_case.hpp).
 #include <algorithm>
 #include <array>
 #include <cmath>

@@ -165,7 +165,7 @@ void write_loops(SeriesFile& series, const PhaseAverages& avg, const SectionLoop
 
 // Phase averaging over several periods is the deliberate treatment of the
 // LBM's acoustic waves: they are not locked to the drive, so they average
-// out, while the periodic response is kept (docs/loops.md).
+// out, while the periodic response is kept (docs/model.md §4).
 nlohmann::json loop_summary(const LoopSamples& samples, const LoopSections& sections, double period,
                             const LoopWindow& window, long max_bins, bool steady, SeriesFile& series) {
   if (samples.samples.empty() || samples.samples.front().empty() || window.periods < 1) return nullptr;

@@ -26,7 +26,7 @@ struct Tank2DCase {
   using Sample = TubeSample;           // at the flux section: Q, P and its width
   static constexpr int flux_axis = 0;  // Q = Int u_x dy
   // The paper's 0.00195 s blows up at 512x128 and 0.001 s passes the CFL limit
-  // at 2.15 Hz after 27 s (docs/spectral.md): 0.0005 s is the default.
+  // at 2.15 Hz after 27 s (docs/validation.md): 0.0005 s is the default.
   static constexpr double spectral_dt = 0.0005;
 
   Tank2D m;

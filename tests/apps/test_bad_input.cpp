@@ -1,4 +1,4 @@
-// Bad input (issue #2, spec/interface.md): exit 2, one line naming the key or
+// Bad input (docs/guide.md, exit status): exit 2, one line naming the key or
 // file and what is accepted, and nothing written.
 #include <gtest/gtest.h>
 

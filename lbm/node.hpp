@@ -62,13 +62,11 @@ inline __attribute__((always_inline)) void store_as(S* p, const T& v) {
   }
 }
 /// The widest block of a lattice's sweep: 8 doubles, one 64-byte line per
-/// population and block in the aligned rows (walk_row in lbm/fluid.cpp).
-/// Measured on the project's AVX-512 machine (docs/performance.md): 8 lanes
-/// help D2Q9 on one and two threads. For D3Q19 they spill (19 populations and
-/// their equilibria in 32 vector registers) and lost on two threads while the
-/// blocks started one double past a line, so half their loads took two
-/// lines; since the rows are aligned, 8 lanes are 10-25% faster than 4 for
-/// D3Q19 too.
+/// population and block in the aligned rows (walk_row in lbm/sweep_rows.hpp),
+/// one AVX-512 vector. For D3Q19 the 19 populations and their equilibria
+/// spill from 32 vector registers at this width; with the blocks on whole
+/// lines no load or store takes two lines, and the lines' full use outweighs
+/// the spills (docs/performance.md).
 template <class L>
 inline constexpr int kWideLanes = 8;
 
@@ -102,13 +100,10 @@ constexpr Terms terms_with(int a, int b, int sign) {
   return t;
 }
 
-/// sum of f[q] over the terms [lo, hi) of t, as a balanced tree of adds.
-/// Until the thirteenth session a node's lattice sums were chains of up to 18
-/// dependent adds in q order, each from zero; a tree's depth is log2 of its
-/// terms, and the sums over c_qa = +1 and -1 (axis_sums) serve the momentum,
-/// P_aa and rho together: about half the adds the sums took, and a shorter
-/// critical path (docs/performance.md). The order of the adds
-/// is not the reference kernel's: the two agree to rounding.
+/// sum of f[q] over the terms [lo, hi) of t, as a balanced tree of adds: its
+/// depth is log2 of its terms, not their number, and the sums over c_qa = +1
+/// and -1 (axis_sums) serve the momentum, P_aa and rho together. The order of
+/// the adds is not the reference kernel's (q order): the two agree to rounding.
 template <Terms t, int lo = 0, int hi = t.n, class T, std::size_t Q>
 inline __attribute__((always_inline)) T tree_sum(const std::array<T, Q>& f) {
   static_assert(hi > lo);

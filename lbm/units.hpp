@@ -1,5 +1,5 @@
 #pragma once
-// The one physical <-> lattice unit converter (spec/model.md §5).
+// The one physical <-> lattice unit converter (docs/model.md).
 // dx = h; nu_lb = nu dt / h^2; tau = 3 nu_lb + 1/2; p = cs^2 (rho - rho0).
 // Lattice density 1 is the physical density rho, so mass scales by rho h^D.
 #include <string>

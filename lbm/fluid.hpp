@@ -6,7 +6,7 @@
 // with the Guo force and stream, in place by the AA pattern) followed by
 // update_macroscopic(), which computes rho and the Guo velocity
 // u = (sum f c + F/2) / rho from the post-streaming populations: the velocity
-// the IB interpolates next (spec/model.md §5). step() does both in one pass.
+// the IB interpolates next (docs/model.md). step() does both in one pass.
 //
 // The AA pattern's sweeps alternate and so do the layouts they leave: the
 // even sweep (the first one, from the natural layout, where slot q of node x
@@ -24,6 +24,7 @@
 #include "core/state.hpp"
 #include "lbm/collision.hpp"
 #include "lbm/lattice.hpp"
+#include "lbm/storage.hpp"
 
 namespace vpump::lbm {
 
@@ -53,7 +54,7 @@ struct CollisionParams {
 bool compiled_with_fma();
 
 template <class L>
-class Fluid {
+class Fluid : private FluidStorage<L> {
  public:
   static_assert(Lattice<L>);
   static constexpr int D = L::D;
@@ -70,16 +71,16 @@ class Fluid {
   VectorField<D>& force() { return force_; }
   [[nodiscard]] const VectorField<D>& force() const { return force_; }
 
-  /// The fast kernel: in place (AA pattern), the node code of lbm/node.hpp
-  /// (compile-time lattice sums, several nodes per vector operation).
+  /// The fast kernel: in place (AA pattern, lbm/aa_sweep.hpp), the node code
+  /// of lbm/node.hpp (compile-time lattice sums, several nodes per vector operation).
   void collide_stream();
-  /// The plain kernel, one node at a time through collision.hpp, pushing into
-  /// a second population array: the test oracle. For BGK and TRT both give the
-  /// same bits, up to the sign of zeros (the kernels are compiled without FMA
-  /// contraction); the fast regularised collision is an equivalent rewriting
-  /// and agrees to rounding. With single storage the plain kernel runs on the
-  /// populations widened to double and rounds its result to single storage,
-  /// which is what the fast kernel does node by node: the same bits again.
+  /// The plain kernel of lbm/reference.hpp, one node at a time through
+  /// collision.hpp, pushing into a second population array: the test oracle.
+  /// The fast collisions are equivalent rewritings of the plain ones (the
+  /// Hermite form of lbm/node.hpp, lattice sums in another order) and agree
+  /// with them to rounding (tests/lbm/test_fast_kernel.cpp). With single
+  /// storage the plain kernel runs on the populations widened to double and
+  /// rounds its result to single storage, as the fast kernel does node by node.
   void collide_stream_reference();
   /// Puts the populations in the natural layout (a no-op when they are).
   void normalize_layout();
@@ -91,7 +92,7 @@ class Fluid {
   enum class ForceAfter { keep, clear };
   void update_macroscopic(ForceAfter after = ForceAfter::keep);
   /// collide_stream() then update_macroscopic(after), fused into one pass
-  /// over memory (see fused_step_with); the same bits.
+  /// over memory (lbm/fused_step.hpp); the same bits.
   void step(ForceAfter after = ForceAfter::keep);
   /// The same step, with rho and u made only where `needed` (one byte per
   /// storage node, 1 where wanted, else 0; the IB's stencils and the sampled
@@ -140,64 +141,36 @@ class Fluid {
   /// body.template operator()<S>() with S the storage type of the populations.
   template <class Body>
   void with_storage(Body&& body);
-  /// The population array of storage type S (f_ or f32_).
-  template <class S>
-  S* populations();
-  template <class S>
-  const S* populations() const;
-  template <class S, class C>
-  void collide_stream_with(const C& collision);
-  template <bool odd, class S, class C>
-  void aa_step_with(const C& collision);
-  template <bool odd, class S, class C>
-  void aa_row(const C& collision, int row);
-  template <class S, class C>
-  void aligned_odd_row(const C& collision, const std::array<S*, Q>& in, const std::array<S*, Q>& out,
-                       const std::array<double*, 3>& force, std::size_t base);
-  template <bool odd, bool clear_force, class S, class C>
-  void fused_step_with(const C& collision, const std::uint8_t* needed);
-  template <class S, class C>
-  void step_with(const C& collision, ForceAfter after, const std::uint8_t* needed);
-  void step_where(ForceAfter after, const std::uint8_t* needed);
-  /// rest = false: the moments of row `row` (and the force cleared) at every
-  /// node, or with `needed` at the blocks holding a needed node; rest = true:
-  /// at the nodes not needed, with a zero force.
-  template <bool swapped, bool clear_force, bool rest, class S>
-  void macroscopic_row(int row, const std::uint8_t* needed);
-  template <bool swapped, class S>
-  void complete_from();
-  template <bool swapped, bool clear_force, class S>
-  void macroscopic_from();
+  /// body.template operator()<S>(collision): S as in with_storage, and the
+  /// fast collision policy (lbm/node.hpp) of the parameters.
+  template <class Body>
+  void with_fast_kernel(Body&& body);
+  /// The fast step of step(after[, needed]) (needed: nullptr for every node).
+  void fused_step(ForceAfter after, const std::uint8_t* needed);
   template <class S>
   void normalize_layout_of();
   /// Single storage: f_ = the stored populations widened (f_q = g_q + w_q), and back.
   void widen_into_double();
   void narrow_from_double();
-  template <class C>
-  void collide_stream_reference_with(const C& collision);
-  /// The Q population arrays of f_ (the plain kernel's source) and f_next_ (its destination).
-  void population_pointers(std::array<const double*, Q>& src, std::array<double*, Q>& dst);
-  /// Storage index of x = 0 in the destination row of each population, for source row (j, k).
-  [[nodiscard]] std::array<std::size_t, Q> destination_rows(int j, int k) const;
 
-  Grid<D> grid_;
+  // The arrays, in the base (lbm/storage.hpp): what the fast sweeps see.
+  using Storage = FluidStorage<L>;
+  using Storage::f32_;
+  using Storage::f_;
+  using Storage::force_;
+  using Storage::grid_;
+  using Storage::rho_;
+  using Storage::stride_;
+  using Storage::u_;
+
   CollisionParams collision_;
-  // The Q populations in one allocation, population q at q * stride_: f_
-  // (double storage) or f32_ (single, f_q - w_q). With single storage f_ is
-  // allocated only for state() and the plain kernel.
-  std::size_t stride_ = 0;
-  HostSpace::buffer<double> f_;  // 64-byte aligned (core/grid.hpp)
-  HostSpace::buffer<float> f32_;
   HostSpace::buffer<double> f_next_;  // the plain kernel's destination, allocated on its first use
-  bool swapped_ = false;        // the AA layout of f_ (see the top of this file)
-  VectorField<D> force_;
-  // The moments are a cache of the populations: complete_macroscopic(), a
-  // const read, may fill in the nodes a step left out (partial_, need_).
-  mutable ScalarField<D> rho_;
-  mutable VectorField<D> u_;
+  bool swapped_ = false;              // the AA layout of f_ (see the top of this file)
+  // Whether the last step left out the moments of some nodes (see
+  // complete_macroscopic(); rho_ and u_ are a cache of the populations).
   mutable bool partial_ = false;
-  std::vector<std::uint8_t> need_;  // the last step's `needed`, while partial_
-  LoadBalance balance_;             // the threads' shares of a step's slabs, by their speed
+  std::vector<std::uint8_t> moments_made_at_;  // while partial_: the nodes whose moments the last step made
+  LoadBalance balance_;                       // the threads' shares of a step's slabs, by their speed
 };
 
 extern template class Fluid<D2Q9>;

@@ -1,10 +1,11 @@
-// The fast kernel (lbm/node.hpp) against the plain reference kernel
-// (lbm/collision.hpp), for every collision on both lattices. The fast
-// collisions are equivalent rewritings with about a third of the flops (the
-// Hermite form, pair by pair of opposite velocities; node.hpp), so they agree
-// to rounding: each step rounds each value a few dozen times at 1.1e-16
-// relative, so 40 steps bound the drift near 1e-13 on rho ~ 1; the test
-// allows 1e-12.
+// The fast kernel (lbm/aa_sweep.hpp, lbm/node.hpp) against the plain reference
+// kernel (lbm/reference.hpp, lbm/collision.hpp), for every collision on both
+// lattices, with the moments of the plain kernel's populations made by the
+// plain code too. The fast collisions are equivalent rewritings with about a
+// third of the flops (the Hermite form, pair by pair of opposite velocities;
+// node.hpp), so they agree to rounding: each step rounds each value a few
+// dozen times at 1.1e-16 relative, so 40 steps bound the drift near 1e-13 on
+// rho ~ 1; the test allows 1e-12.
 // The grids' x sizes leave a remainder after the vector blocks, so the
 // block, remainder and wrapped end nodes are all used. The fast kernel is the
 // in-place AA pattern, whose layout alternates between steps: the comparison
@@ -22,6 +23,7 @@
 #include <omp.h>
 
 #include "lbm/fluid.hpp"
+#include "lbm/reference.hpp"
 
 using namespace vpump;
 using namespace vpump::lbm;
@@ -89,6 +91,24 @@ void expect_same_as_reference(const Grid<L::D>& g, CollisionKind kind, int steps
   EXPECT_FALSE(fast.swapped_layout());
   ASSERT_EQ(a[0].size, b[0].size);
   for (std::size_t n = 0; n < a[0].size; ++n) compare(a[0].data[n], b[0].data[n]);
+  // The fast moments against the plain ones (lbm/reference.hpp) of the plain
+  // kernel's populations: the whole oracle plain, written apart from the fast code.
+  ScalarField<D> plain_rho(g);
+  VectorField<D> plain_u(g);
+  reference::moments<L>(g, plain.force(), b[0].data, padded_stride(g.storage_size()), plain_rho, plain_u);
+  std::size_t moments_differ = 0;
+  double moments_worst = 0.0;
+  auto compare_moment = [&](double a, double b) {
+    moments_worst = std::max(moments_worst, std::abs(a - b));
+    moments_differ += !(std::abs(a - b) <= tolerance);
+  };
+  for (std::size_t idx = 0; idx < g.storage_size(); ++idx) {
+    compare_moment(fast.density().component(0)[idx], plain_rho.component(0)[idx]);
+    for (int d = 0; d < D; ++d) compare_moment(fast.velocity().component(d)[idx], plain_u.component(d)[idx]);
+  }
+  EXPECT_EQ(moments_differ, 0u) << collision_name(kind) << ", " << precision_name(precision) << ", " << steps
+                                << " steps, plain moments: max |difference| " << moments_worst << ", allowed "
+                                << tolerance;
   EXPECT_EQ(differ, 0u) << collision_name(kind) << ", " << precision_name(precision) << ", " << steps
                         << " steps: max |difference| " << worst << ", allowed " << tolerance;
   char worst_text[32];
@@ -99,7 +119,7 @@ void expect_same_as_reference(const Grid<L::D>& g, CollisionKind kind, int steps
 
 class FastKernel : public ::testing::TestWithParam<CollisionKind> {};
 
-// Two kinds of rows (lbm/fluid.cpp, walk_row): a length that is not a whole
+// Two kinds of rows (lbm/sweep_rows.hpp, walk_row): a length that is not a whole
 // number of the sweep's 8-node vectors (node 0 alone, blocks of 8 and 4,
 // single nodes: 19, 11, 12) and whole vectors, with wrap blocks at both ends
 // (24 = 3 x 8; 16 = 2 x 8, wrap blocks only; 8, one block that is the row's

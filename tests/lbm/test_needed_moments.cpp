@@ -89,7 +89,7 @@ void expect_needed_moments_exact(const Grid<L::D>& g, Precision precision) {
 
 }  // namespace
 
-// Rows of both kinds (lbm/fluid.cpp, walk_row): node 0, blocks of 8 and of
+// Rows of both kinds (lbm/sweep_rows.hpp, walk_row): node 0, blocks of 8 and of
 // 4, single nodes (33, 11); whole blocks of 8 with wrap blocks at both ends
 // (32, 16).
 TEST(NeededMoments, AreTheFullStepsBitsAtAnyThreadCountD2Q9) {

@@ -38,7 +38,8 @@ __attribute__((flatten)) void fused_step(FluidStorage<L>& s, const C& collision,
     for (int r = 0; r < rows_per_unit; ++r) aa_row<odd, S>(s, collision, unit * rows_per_unit + r);
   };
   auto moments = [&](int unit) __attribute__((always_inline)) {
-    for (int r = 0; r < rows_per_unit; ++r) moments_row<!odd, clear_force, false, S>(s, unit * rows_per_unit + r, needed);
+    for (int r = 0; r < rows_per_unit; ++r)
+      moments_row<!odd, clear_force, false, S>(s, unit * rows_per_unit + r, needed);
   };
   balance.prepare(omp_get_max_threads());
 #pragma omp parallel

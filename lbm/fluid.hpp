@@ -14,6 +14,14 @@
 // holds the post-collision population q of x, not yet streamed); the odd
 // sweep, from that, leaves the natural layout again. Everything outside the
 // class sees the natural layout: state() and the plain kernel restore it first.
+//
+// The kernels come in two layers. The plain one, to read next to a textbook:
+// lbm/reference.hpp (moments, push streaming) with the collision policies of
+// lbm/collision.hpp. The fast one, tested against it: lbm/fused_step.hpp (the
+// step, moments lagging the sweep) over lbm/aa_sweep.hpp (the AA sweep) and
+// lbm/moments_sweep.hpp (the moments), which walk rows in vector blocks
+// (lbm/sweep_rows.hpp) with the node code of lbm/node.hpp. This class holds
+// the arrays (lbm/storage.hpp), the layout and the state, and picks the kernel.
 #include <array>
 #include <cstdint>
 #include <string>

@@ -3,7 +3,8 @@
 // the only difference between them; the structure side is shared.
 //
 //  LbmCoupling<L> (docs/model.md, the LBM coupling), one step:
-//    interpolate_velocity(); move_markers(); stencils; compute_forces(); spread_forces(); lbm_step();
+//    interpolate_velocity(); move_markers(); stencils; compute_forces();
+//    spread_forces_and_mark_moment_nodes(); lbm_step();
 //  SpectralCoupling<D> (Peskin 2002, §8, formally second order), one step:
 //    interpolate_velocity(u^n, X^n); move_markers(dt/2);        // X^{n+1/2}
 //    compute_forces(t + dt/2); spread_forces();                   // f^{n+1/2}
@@ -99,8 +100,7 @@ class LbmCoupling : public detail::StructureSide<L::D> {
       // step's interpolation; the forces need the positions only.
       stencils_.update(kernel_, fluid_.grid(), s_.position);
       this->compute_forces(time() + units_.dt());
-      spread_forces();
-      mark_moment_nodes();
+      spread_forces_and_mark_moment_nodes();
     });
     lbm_step(full_moments);
     ++steps_;
@@ -142,21 +142,19 @@ class LbmCoupling : public detail::StructureSide<L::D> {
       x[i] = x[i] + dt * u[i];
     }
   }
-  void spread_forces() {
+  /// The forces spread onto the fluid's force field, and in the same pass the
+  /// nodes whose moments this step must make when it does not make them
+  /// everywhere: the diagnostics' and the stencils' (which this spreading
+  /// writes and the next step's interpolation reads).
+  void spread_forces_and_mark_moment_nodes() {
     auto& f = fluid_.force();  // zero: cleared on the last step's stencils, never set elsewhere
     const double scale = units_.force_density_to_lattice(1.0);
     double* const fk = force_.data();
     const long n = static_cast<long>(force_.size());
 #pragma omp parallel for schedule(static) if (static_cast<std::size_t>(s_.size()) >= kParallelMarkers)
     for (long i = 0; i < n; ++i) fk[i] = fk[i] * scale;
-    spread(stencils_, force_, s_.measure, f);
-  }
-  /// The nodes whose moments this step must make when it does not make them
-  /// everywhere: the diagnostics' and the new stencils', which this step's
-  /// spreading wrote and the next step's interpolation reads.
-  void mark_moment_nodes() {
     moment_nodes_ = diagnostic_nodes_;
-    mark_stencil_nodes(stencils_, moment_nodes_.data());
+    spread_and_mark(stencils_, force_, s_.measure, f, moment_nodes_.data());
   }
   // The moments everywhere, or only where the next step's interpolation and
   // the diagnostics read them; the force, nonzero on the stencils only, is

@@ -236,10 +236,7 @@ void ib_after_step(benchmark::State& state, IbCase<D> (*make)(), int part) {
   for (auto _ : state) {
     fluid.step(lbm::Fluid<L>::ForceAfter::clear, needed);
     const auto t0 = std::chrono::steady_clock::now();
-    if (part == 1) {
-      mark_stencil_nodes(st, needed.data());
-      spread(st, F, c.s.measure, fluid.force());
-    }
+    if (part == 1) spread_and_mark(st, F, c.s.measure, fluid.force(), needed.data());
     else interpolate(st, fluid.velocity_where_needed(), U);
     state.SetIterationTime(std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count());
     benchmark::ClobberMemory();

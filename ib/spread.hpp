@@ -9,6 +9,7 @@
 #include <array>
 #include <cmath>
 #include <cstddef>
+#include <cstdint>
 
 #include "ib/stencils.hpp"
 
@@ -96,20 +97,43 @@ std::array<double*, D> components(VectorField<D>& field) {
   return f;
 }
 
-/// Adds the spread force density of F (force per unit measure) to `force`,
-/// coloured and parallel.
+namespace detail {
+/// spread() and spread_and_mark(): the coloured runs of markers, each
+/// spread, and with `mask` its nodes marked while its stencil is at hand.
 template <int D>
-void spread(const Stencils<D>& stencils, const Points<D>& F, const Eigen::VectorXd& measure, VectorField<D>& force) {
+void spread_coloured(const Stencils<D>& stencils, const Points<D>& F, const Eigen::VectorXd& measure,
+                     VectorField<D>& force, std::uint8_t* mask) {
   const double inv_hd = 1.0 / std::pow(force.grid().h, D);
   const auto f = components(force);
   for_each_run_coloured(stencils, [&](const std::size_t* ks, int m) {
     if (!stencils.contiguous_rows(ks[0])) {  // a run of one
       spread_marker<D>(stencils, F, measure, inv_hd, f, ks[0]);
+      if (mask) stencils.for_each_node(ks[0], [&](std::size_t idx, double) { mask[idx] = 1; });
       return;
     }
     const auto amount = [&](std::size_t k, int d) { return F(d, k) * measure(k) * inv_hd; };
     spread_run<D, D>(stencils, ks, m, amount, f);
+    if (mask) mark_rows(stencils, ks[0], mask);
   });
+}
+}  // namespace detail
+
+/// Adds the spread force density of F (force per unit measure) to `force`,
+/// coloured and parallel.
+template <int D>
+void spread(const Stencils<D>& stencils, const Points<D>& F, const Eigen::VectorXd& measure, VectorField<D>& force) {
+  detail::spread_coloured(stencils, F, measure, force, nullptr);
+}
+
+/// spread(), and mask[i] = 1 at every node it writes (mark_stencil_nodes'
+/// mask), in the same pass over the stencils: for a fluid that makes its
+/// moments only at the nodes the next interpolation reads, which are these.
+/// One pass, because a second one over a large structure's stencils costs a
+/// good part of the spreading itself.
+template <int D>
+void spread_and_mark(const Stencils<D>& stencils, const Points<D>& F, const Eigen::VectorXd& measure,
+                     VectorField<D>& force, std::uint8_t* mask) {
+  detail::spread_coloured(stencils, F, measure, force, mask);
 }
 
 /// The plain serial spreading, markers in index order: the oracle of `spread`.

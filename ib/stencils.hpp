@@ -326,10 +326,20 @@ struct MacStencils {
   }
 };
 
+/// Sets mask[i] = 1 at the nodes of marker k's contiguous_rows stencil.
+template <int D>
+void mark_rows(const Stencils<D>& stencils, std::size_t k, std::uint8_t* mask) {
+  stencils.for_each_row_index(k, [&](std::size_t base, int, int) {
+    constexpr std::uint32_t ones = 0x01010101u;  // the row's four nodes
+    std::memcpy(mask + base, &ones, sizeof ones);
+  });
+}
+
 /// Sets mask[i] = 1 at every node of every stencil (one byte per storage
 /// node): the nodes the spreading with these stencils writes and the
 /// interpolation with them reads. In the coloured order, race-free on any
 /// number of threads; a run of markers with the same rows is marked once.
+/// (spread_and_mark makes the same mask while spreading.)
 template <int D>
 void mark_stencil_nodes(const Stencils<D>& stencils, std::uint8_t* mask) {
   for_each_run_coloured(stencils, [&](const std::size_t* ks, int) {
@@ -338,10 +348,7 @@ void mark_stencil_nodes(const Stencils<D>& stencils, std::uint8_t* mask) {
       stencils.for_each_node(k, [&](std::size_t idx, double) { mask[idx] = 1; });
       return;
     }
-    stencils.for_each_row_index(k, [&](std::size_t base, int, int) {
-      constexpr std::uint32_t ones = 0x01010101u;  // the row's four nodes
-      std::memcpy(mask + base, &ones, sizeof ones);
-    });
+    mark_rows(stencils, k, mask);
   });
 }
 

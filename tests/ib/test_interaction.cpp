@@ -3,6 +3,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstring>
 #include <limits>
 #include <numbers>
 #include <random>
@@ -443,8 +444,9 @@ TEST(Interaction, SpreadInRunsEqualsOneMarkerAtATimeAtAnyThreadCount2D) { check_
 TEST(Interaction, SpreadInRunsEqualsOneMarkerAtATimeAtAnyThreadCount3D) { check_spread_runs<3>({32, 40, 16}); }
 
 namespace {
-/// mark_stencil_nodes marks exactly the nodes of the stencils (for_each_node's,
-/// whatever their weight), on 1 and 2 threads, adding to what the mask held;
+/// mark_stencil_nodes and spread_and_mark mark exactly the nodes of the
+/// stencils (for_each_node's, whatever their weight), on 1 and 2 threads,
+/// adding to what the mask held, and spread_and_mark spreads as spread does;
 /// the spreading writes no node outside them, and the interpolation reads
 /// none (a NaN there would reach U).
 template <int D>
@@ -469,6 +471,16 @@ void check_marked_nodes(std::array<int, D> cells, const char* kernel_name) {
     mask[free] = 1;
     mark_stencil_nodes(st, mask.data());
     ASSERT_EQ(mask, expected) << kernel_name << ", " << threads << " threads";
+    // spread_and_mark: the same mask, and the same force as spread, bit for bit.
+    std::vector<std::uint8_t> spread_mask(g.storage_size(), 0);
+    spread_mask[free] = 1;
+    VectorField<D> alone(g), marking(g);
+    spread(st, F, dA, alone);
+    spread_and_mark(st, F, dA, marking, spread_mask.data());
+    ASSERT_EQ(spread_mask, expected) << kernel_name << ", " << threads << " threads: spread_and_mark's mask";
+    for (int d = 0; d < D; ++d)
+      ASSERT_EQ(0, std::memcmp(alone.component(d), marking.component(d), g.storage_size() * sizeof(double)))
+          << kernel_name << ": spread_and_mark's force differs from spread's";
   }
   omp_set_num_threads(2);
   VectorField<D> f(g), u(g);

@@ -40,7 +40,7 @@ template <class T>
 inline constexpr int kLanes = static_cast<int>(sizeof(T) / sizeof(double));
 
 /// The lanes of a block of a periodic row shifted by one node across its
-/// edge (the LBM's wrap blocks, lbm/fluid.cpp walk_row; the spectral rows),
+/// edge (the LBM's wrap blocks, lbm/sweep_rows.hpp walk_row; the spectral rows),
 /// from two whole-vector loads: the row's last value then the first block's
 /// first W - 1 ([last[W-1], first[0], ..., first[W-2]], x - 1 at the row's
 /// start), and the last block's last W - 1 then the row's first value

@@ -97,7 +97,9 @@ DeltaKernel make_kernel(const std::string& name, const std::string& key) {
   const auto& names = kernel_names();
   for (std::size_t k = 0; k < names.size(); ++k)
     if (names[k] == name) return make_kernel(static_cast<KernelKind>(k));
-  throw InputError(key + " = '" + name + "' is unknown; accepted: cosine4, peskin4, roma3, linear2");
+  std::string accepted;
+  for (const auto& n : names) accepted += (accepted.empty() ? "" : ", ") + n;
+  throw InputError(key + " = '" + name + "' is unknown; accepted: " + accepted);
 }
 
 }  // namespace vpump

@@ -10,7 +10,7 @@ TEST(Units, PaperGridAtTheSpectralStep) {
   const UnitConverter u(h, 0.00195, 0.01, 1.0);
   EXPECT_NEAR(u.nu_lb(), 0.01 * 0.00195 / (h * h), 1e-15);
   EXPECT_NEAR(u.tau(), 3 * u.nu_lb() + 0.5, 1e-15);
-  // spec/model.md §5: u ~ 10 cm/s gives u_lb ~ 0.5 at dt = 0.00195.
+  // docs/model.md §5: u ~ 10 cm/s gives u_lb ~ 0.5 at dt = 0.00195.
   EXPECT_NEAR(u.velocity_to_lattice(10.0), 0.4992, 1e-4);
   EXPECT_NEAR(u.grid_reynolds(10.0), 39.0625, 1e-10);
   EXPECT_NEAR(u.velocity_to_physical(u.velocity_to_lattice(3.7)), 3.7, 1e-13);

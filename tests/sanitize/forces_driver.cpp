@@ -1,5 +1,5 @@
 // A light sanitizer check of the structure forces and the loop diagnostics,
-// for when the whole `asan` preset is too slow to build (lbm/fluid.cpp under
+// for when the whole `asan` preset is too slow to build (lbm/fluid.cpp with its sweep headers under
 // ASan: docs/validation.md). Built and run by scripts/sanitize-forces:
 // StructureForces (the tube path and the general one) against compute_forces,
 // bit for bit, at 1-3 threads; a zero-length link in the tube; the loop volume

@@ -10,6 +10,7 @@
 #include <cmath>
 #include <cstddef>
 #include <cstdint>
+#include <cstring>
 
 #include "ib/stencils.hpp"
 
@@ -43,13 +44,14 @@ inline void spread_marker(const Stencils<D>& stencils, const Points<D>& F, const
 /// them, and each marker's term added to it in turn, the same products and
 /// sums in the same order as spread_marker on each in turn, bit for bit.
 /// amount(k, c) is marker k's force density for field c times its measure
-/// over h^D. Markers that follow one another along a structure mostly share
+/// over h^D. With `mask`, mask[i] = 1 at every node written (spread_and_mark),
+/// in the same row loop. Markers that follow one another along a structure mostly share
 /// their stencil's first node (loop3d's at h/2 spacing in runs of 2 on
 /// average, tank2d's at h/4 in runs of 4), and one at a time, each marker's
 /// loads wait for the stores of the one before.
 template <int D, int C, int m, class Amount>
 inline void spread_rows(const Stencils<D>& stencils, const std::size_t* ks, const Amount& amount_of,
-                        const std::array<double*, C>& f) {
+                        const std::array<double*, C>& f, std::uint8_t* mask) {
   // Locals, the pointers and the amounts: store_row's memcpy may alias any
   // object whose address is known outside, so such arrays would be read
   // again after every store (as slow as no runs at all).
@@ -70,23 +72,27 @@ inline void spread_rows(const Stencils<D>& stencils, const std::size_t* ks, cons
       for (int j = 0; j < m; ++j) row = row + w[j] * amount[j][d];
       store_row(fl[d] + base, row);
     }
+    if (mask) {
+      constexpr std::uint32_t ones = 0x01010101u;  // the row's four nodes
+      std::memcpy(mask + base, &ones, sizeof ones);
+    }
   });
 }
 
 /// spread_rows for a run of m = 1..kMaxRun markers.
 template <int D, int C, class Amount>
 inline void spread_run(const Stencils<D>& stencils, const std::size_t* ks, int m, const Amount& amount_of,
-                       const std::array<double*, C>& f) {
+                       const std::array<double*, C>& f, std::uint8_t* mask = nullptr) {
   static_assert(kMaxRun == 8);
   switch (m) {
-    case 1: spread_rows<D, C, 1>(stencils, ks, amount_of, f); break;
-    case 2: spread_rows<D, C, 2>(stencils, ks, amount_of, f); break;
-    case 3: spread_rows<D, C, 3>(stencils, ks, amount_of, f); break;
-    case 4: spread_rows<D, C, 4>(stencils, ks, amount_of, f); break;
-    case 5: spread_rows<D, C, 5>(stencils, ks, amount_of, f); break;
-    case 6: spread_rows<D, C, 6>(stencils, ks, amount_of, f); break;
-    case 7: spread_rows<D, C, 7>(stencils, ks, amount_of, f); break;
-    default: spread_rows<D, C, 8>(stencils, ks, amount_of, f); break;
+    case 1: spread_rows<D, C, 1>(stencils, ks, amount_of, f, mask); break;
+    case 2: spread_rows<D, C, 2>(stencils, ks, amount_of, f, mask); break;
+    case 3: spread_rows<D, C, 3>(stencils, ks, amount_of, f, mask); break;
+    case 4: spread_rows<D, C, 4>(stencils, ks, amount_of, f, mask); break;
+    case 5: spread_rows<D, C, 5>(stencils, ks, amount_of, f, mask); break;
+    case 6: spread_rows<D, C, 6>(stencils, ks, amount_of, f, mask); break;
+    case 7: spread_rows<D, C, 7>(stencils, ks, amount_of, f, mask); break;
+    default: spread_rows<D, C, 8>(stencils, ks, amount_of, f, mask); break;
   }
 }
 
@@ -99,7 +105,7 @@ std::array<double*, D> components(VectorField<D>& field) {
 
 namespace detail {
 /// spread() and spread_and_mark(): the coloured runs of markers, each
-/// spread, and with `mask` its nodes marked while its stencil is at hand.
+/// spread, and with `mask` its nodes marked in the same loop over its rows.
 template <int D>
 void spread_coloured(const Stencils<D>& stencils, const Points<D>& F, const Eigen::VectorXd& measure,
                      VectorField<D>& force, std::uint8_t* mask) {
@@ -112,8 +118,7 @@ void spread_coloured(const Stencils<D>& stencils, const Points<D>& F, const Eige
       return;
     }
     const auto amount = [&](std::size_t k, int d) { return F(d, k) * measure(k) * inv_hd; };
-    spread_run<D, D>(stencils, ks, m, amount, f);
-    if (mask) mark_rows(stencils, ks[0], mask);
+    spread_run<D, D>(stencils, ks, m, amount, f, mask);
   });
 }
 }  // namespace detail

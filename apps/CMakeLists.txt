@@ -11,7 +11,7 @@ foreach(program vpump_lbm vpump_spectral)
   target_link_libraries(${program} PRIVATE vpump_app vpump_warnings)
 endforeach()
 
-# vpump_bench: Google Benchmark cases and the roofline table (issue #6).
+# vpump_bench: Google Benchmark cases and the roofline table (docs/performance.md).
 find_package(benchmark REQUIRED)
 add_executable(vpump_bench vpump_bench.cpp)
 target_link_libraries(vpump_bench PRIVATE vpump_app benchmark::benchmark PkgConfig::FFTW nlohmann_json::nlohmann_json vpump_warnings)

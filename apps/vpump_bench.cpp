@@ -1,6 +1,6 @@
 // vpump_bench [--json] [--quick]: the machine's memory bandwidth, the roofline
 // bound it sets on the LBM, and what the kernels, the IB and the spectral
-// step reach on this machine, all in one run (issue #6).
+// step reach on the machine it runs on, all in one run (docs/performance.md).
 //
 // Every measurement is a Google Benchmark case, timed in wall-clock seconds
 // (the kernels are OpenMP-parallel), and run at 1 thread and at the maximum.

@@ -335,9 +335,8 @@ Fluid<D>::Fluid(const Grid<D>& grid, double rho, double nu, double dt)
   // need every array it is given to share the planning arrays' alignment
   // (fftw_alignment_of): all of ours are 16-byte aligned (operator new's
   // alignment, and each component sits a multiple of 16 bytes into its field,
-  // the cell counts being even), which is checked here. (The first releases
-  // planned with FFTW_UNALIGNED, which rules SIMD out: the transforms took
-  // 2-2.5 times as long on the project's machine.)
+  // the cell counts being even), which is checked here. (FFTW_UNALIGNED
+  // would rule the SIMD codelets out, at about twice the transforms' time.)
   std::vector<double> real(grid.storage_size());
   std::vector<cplx> spec(modes_);
   const int alignment = fftw_alignment_of(real.data());

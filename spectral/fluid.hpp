@@ -5,7 +5,7 @@
 //
 // Why MAC and not collocated: collocated central differences decouple odd and
 // even grid points, so the exact projection leaves a grid-scale checkerboard
-// free. It grows where the tube walls nearly touch (issue #3's peer report).
+// free. It grows where the tube walls nearly touch (docs/model.md §6).
 // On the MAC grid the divergence D and gradient G are one-sided, and D G is the
 // compact 5-point (7-point in 3D) Laplacian. That Laplacian has no null space
 // but the constants, so there is no free checkerboard.

@@ -24,6 +24,7 @@
 
 #include "lbm/fluid.hpp"
 #include "lbm/reference.hpp"
+#include "nonuniform_start.hpp"
 
 using namespace vpump;
 using namespace vpump::lbm;
@@ -34,17 +35,8 @@ namespace {
 template <class L>
 void prepare(Fluid<L>& fluid, const Grid<L::D>& g) {
   constexpr int D = L::D;
-  ScalarField<D> rho(g);
-  VectorField<D> u(g);
+  test_support::start_nonuniform(fluid);
   const int nz = D == 3 ? g.cells[D - 1] : 1;
-  for (int k = 0; k < nz; ++k)
-    for (int j = 0; j < g.cells[1]; ++j)
-      for (int i = 0; i < g.cells[0]; ++i) {
-        const std::size_t idx = g.index(i, j, k);
-        rho.component(0)[idx] = 1.0 + 0.01 * std::sin(0.9 * i + 0.4 * j + 0.2 * k);
-        for (int d = 0; d < D; ++d) u.component(d)[idx] = 0.03 * std::cos(0.7 * i - 0.3 * (d + 1) * j + 0.5 * k + d);
-      }
-  fluid.initialize(rho, u);
   for (int k = 0; k < nz; ++k)
     for (int j = 0; j < g.cells[1]; ++j)
       for (int i = 0; i < g.cells[0]; ++i)

@@ -22,6 +22,7 @@
 
 #include "lbm/fluid.hpp"
 #include "lbm/reference.hpp"
+#include "nonuniform_start.hpp"
 
 using namespace vpump;
 using namespace vpump::lbm;
@@ -30,23 +31,6 @@ namespace {
 
 constexpr double kTolerance = 1e-15;
 
-/// A non-uniform start, so every moment is non-zero.
-template <class L>
-void start(Fluid<L>& fluid) {
-  constexpr int D = L::D;
-  const Grid<D>& g = fluid.grid();
-  ScalarField<D> rho(g);
-  VectorField<D> u(g);
-  const int nz = D == 3 ? g.cells[D - 1] : 1;
-  for (int k = 0; k < nz; ++k)
-    for (int j = 0; j < g.cells[1]; ++j)
-      for (int i = 0; i < g.cells[0]; ++i) {
-        const std::size_t idx = g.index(i, j, k);
-        rho.component(0)[idx] = 1.0 + 0.01 * std::sin(0.9 * i + 0.4 * j + 0.2 * k);
-        for (int d = 0; d < D; ++d) u.component(d)[idx] = 0.03 * std::cos(0.7 * i - 0.3 * (d + 1) * j + 0.5 * k + d);
-      }
-  fluid.initialize(rho, u);
-}
 
 /// Fills the fluid's force (1e-4 in size; zero where `needed` is 0, as the
 /// IB's spreading leaves it) and returns a copy: the force the step uses.
@@ -117,7 +101,7 @@ void expect_fast_moments_plain(const Grid<L::D>& g, CollisionKind kind, Precisio
   const CollisionParams params{kind, 0.53, 3.0 / 16, precision};
   const std::string label = collision_name(kind) + "_" + precision_name(precision) + "_nx" + std::to_string(g.cells[0]);
   Fluid<L> fluid(g, params);
-  start(fluid);
+  test_support::start_nonuniform(fluid);
   std::mt19937 rng(11);
   std::bernoulli_distribution pick(0.15);
   // Checked after an even sweep (the layout swapped; state() puts it back)

@@ -18,6 +18,9 @@ endif()
 
 find_package(Eigen3 3.4 REQUIRED NO_MODULE)
 find_package(OpenMP REQUIRED COMPONENTS CXX)
+# Debian's OpenMPI (scripts/install-deps): the programs run as one process, or
+# as the ranks of an MPI job under mpirun or srun (apps/processes.hpp).
+find_package(MPI REQUIRED COMPONENTS CXX)
 find_package(PkgConfig REQUIRED)
 # libvtk9-dev pulls in the MPI build of HDF5 beside the serial one. vpump is a
 # serial-I/O code (MPI comes later through its own layer), so it names the

@@ -1,10 +1,10 @@
 # apps: the executables and the shipped .ini files. vpump_app holds what the
 # programs share: the key schema, the command line, the run folder, and the run
 # loop (run.cpp) with its parts (the series, checkpoints, summary and signals).
-add_library(vpump_app schema.cpp cli.cpp run_folder.cpp run.cpp series_recorder.cpp checkpointer.cpp summary_builder.cpp
-                      stop_signals.cpp)
+add_library(vpump_app schema.cpp cli.cpp processes.cpp run_folder.cpp run.cpp series_recorder.cpp checkpointer.cpp
+                      summary_builder.cpp stop_signals.cpp)
 target_link_libraries(vpump_app PUBLIC vpump::analysis vpump::geometry vpump::ib vpump::lbm vpump::spectral vpump::output vpump::core
-                      CLI11::CLI11 fmt::fmt OpenMP::OpenMP_CXX PRIVATE vpump_warnings)
+                      CLI11::CLI11 fmt::fmt OpenMP::OpenMP_CXX MPI::MPI_CXX PRIVATE vpump_warnings)
 
 foreach(program vpump_lbm vpump_spectral)
   add_executable(${program} ${program}.cpp)

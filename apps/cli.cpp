@@ -6,6 +6,7 @@
 
 #include <iostream>
 
+#include "apps/processes.hpp"
 #include "apps/schema.hpp"
 #include "core/error.hpp"
 
@@ -48,7 +49,7 @@ int run_main(const std::string& program, const std::string& description, int arg
   } catch (const CLI::CallForHelp& e) {
     return app.exit(e);
   } catch (const CLI::ParseError& e) {
-    std::cerr << program << ": command line: " << e.what() << " (see --help)\n";
+    diagnostics() << program << ": command line: " << e.what() << " (see --help)\n";
     return exit_input_error;
   }
   if (keys) {
@@ -56,20 +57,20 @@ int run_main(const std::string& program, const std::string& description, int arg
     return 0;
   }
   if (opt.config.empty()) {
-    std::cerr << program << ": command line: config is required: the INI configuration (see --help)\n";
+    diagnostics() << program << ": command line: config is required: the INI configuration (see --help)\n";
     return exit_input_error;
   }
   if (opt.threads > 0) omp_set_num_threads(opt.threads);
   try {
     return run(opt);
   } catch (const InputError& e) {
-    std::cerr << program << ": " << e.what() << "\n";
+    diagnostics() << program << ": " << e.what() << "\n";
     return exit_input_error;
   } catch (const NumericalError& e) {
-    std::cerr << "\n" << program << ": numerical failure: " << e.what() << "\n";
+    diagnostics() << "\n" << program << ": numerical failure: " << e.what() << "\n";
     return exit_numerical_error;
   } catch (const std::exception& e) {
-    std::cerr << "\n" << program << ": error: " << e.what() << "\n";
+    diagnostics() << "\n" << program << ": error: " << e.what() << "\n";
     return 1;
   }
 }

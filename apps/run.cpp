@@ -20,6 +20,7 @@
 #include "apps/lbm_solver.hpp"
 #include "apps/loop3d_case.hpp"
 #include "apps/model_case.hpp"
+#include "apps/processes.hpp"
 #include "apps/progress.hpp"
 #include "apps/run_folder.hpp"
 #include "apps/run_settings.hpp"
@@ -191,6 +192,22 @@ class Run {
   Guards<S, Case> guards_;
 };
 
+/// Several ranks (mpirun, srun), after the input was checked on each:
+/// vpump_spectral is one process by design, its FFTs transforming the whole
+/// grid at once; vpump_lbm splits no lattice among ranks yet.
+template <class S>
+void refuse_ranks() {
+  const int ranks = process_count();
+  if (ranks == 1) return;
+  if (std::string(S::name) == "spectral")
+    throw InputError(fmt::format("{} ranks: vpump_spectral runs as one process (its FFTs need the whole grid); accepted: "
+                                 "one process, started without mpirun or srun",
+                                 ranks));
+  throw InputError(fmt::format("{} ranks: this vpump_lbm runs the lattice on one process; accepted: one process, "
+                               "started without mpirun or srun, or mpirun -n 1",
+                               ranks));
+}
+
 template <template <class> class SolverT, Model Case>
 int run_case(Config& config, const RunOptions& options, std::chrono::steady_clock::time_point wall0) {
   using S = SolverT<Case>;
@@ -210,6 +227,7 @@ int run_case(Config& config, const RunOptions& options, std::chrono::steady_cloc
           : open_restart(options, config, Checkpointer<S, Case>::identity(model), schedule.steps,
                          SeriesRecorder<Case>::datasets(model));
   if (options.check) return 0;
+  refuse_ranks<S>();
   Run<S, Case> run(config, options, settings, model, solver, schedule, restart, wall0);
   return run.loop();
 }

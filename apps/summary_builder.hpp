@@ -17,6 +17,7 @@
 #include <nlohmann/json.hpp>
 
 #include "apps/model_case.hpp"
+#include "apps/processes.hpp"
 #include "apps/run_folder.hpp"
 #include "apps/run_settings.hpp"
 #include "apps/series_recorder.hpp"
@@ -169,6 +170,7 @@ class SummaryBuilder {
     summary_["markers"] = model_.structure().size();
     summary_["frequency"] = model_.timing().frequency;
     summary_["threads"] = omp_get_max_threads();
+    summary_["ranks"] = process_count();
     summary_["steps_per_second"] = steps / loop_seconds;
     summary_["mlups"] = cells() * steps / loop_seconds / 1e6;
     summary_["ib_fraction"] = solver_.ib_seconds() / loop_seconds;

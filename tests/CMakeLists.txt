@@ -94,3 +94,12 @@ add_test(NAME docs.configuration_matches_the_schema
          COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/apps/test_list_keys.py $<TARGET_FILE:vpump_lbm>
                  ${PROJECT_SOURCE_DIR}/docs/configuration.md)
 set_tests_properties(docs.configuration_matches_the_schema PROPERTIES TIMEOUT 60)
+
+# The programs under an MPI launcher (FindMPI's mpiexec; CI runs as root, and
+# two ranks on a 2-core machine may need more slots than cores).
+add_test(NAME mpi.programs_under_a_launcher
+         COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/apps/test_mpi_ranks.py ${MPIEXEC_EXECUTABLE}
+                 ${MPIEXEC_NUMPROC_FLAG} $<TARGET_FILE:vpump_lbm> $<TARGET_FILE:vpump_spectral>
+                 ${PROJECT_SOURCE_DIR}/apps/tank2d.ini ${CMAKE_CURRENT_BINARY_DIR}/scratch_mpi
+                 ${MPIEXEC_PREFLAGS} --oversubscribe --allow-run-as-root -q)
+set_tests_properties(mpi.programs_under_a_launcher PROPERTIES PROCESSORS 2 TIMEOUT 600)

@@ -1,0 +1,64 @@
+#include "apps/processes.hpp"
+
+#include <mpi.h>
+
+#include <cstdlib>
+#include <iostream>
+#include <streambuf>
+
+namespace vpump {
+
+namespace {
+/// Whether an MPI launcher started this process: Open MPI's mpirun sets
+/// OMPI_COMM_WORLD_SIZE, a PMIx launcher (srun --mpi=pmix) PMIX_RANK, a PMI
+/// one (srun --mpi=pmi2, MPICH's hydra) PMI_SIZE.
+bool under_launcher() {
+  for (const char* name : {"OMPI_COMM_WORLD_SIZE", "PMIX_RANK", "PMI_SIZE"})
+    if (std::getenv(name) != nullptr) return true;
+  return false;
+}
+
+bool mpi_running() {
+  int initialized = 0, finalized = 0;
+  MPI_Initialized(&initialized);
+  MPI_Finalized(&finalized);
+  return initialized != 0 && finalized == 0;
+}
+
+class NullBuffer : public std::streambuf {
+ protected:
+  int_type overflow(int_type c) override { return traits_type::not_eof(c); }
+};
+}  // namespace
+
+Processes::Processes(int& argc, char**& argv) {
+  if (!under_launcher()) return;
+  int provided = 0;
+  MPI_Init_thread(&argc, &argv, MPI_THREAD_FUNNELED, &provided);
+}
+
+Processes::~Processes() {
+  if (mpi_running()) MPI_Finalize();
+}
+
+int process_rank() {
+  if (!mpi_running()) return 0;
+  int rank = 0;
+  MPI_Comm_rank(MPI_COMM_WORLD, &rank);
+  return rank;
+}
+
+int process_count() {
+  if (!mpi_running()) return 1;
+  int size = 1;
+  MPI_Comm_size(MPI_COMM_WORLD, &size);
+  return size;
+}
+
+std::ostream& diagnostics() {
+  static NullBuffer discard;
+  static std::ostream nowhere(&discard);
+  return process_rank() == 0 ? std::cerr : nowhere;
+}
+
+}  // namespace vpump

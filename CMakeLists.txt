@@ -22,9 +22,9 @@ find_package(OpenMP REQUIRED COMPONENTS CXX)
 # as the ranks of an MPI job under mpirun or srun (apps/processes.hpp).
 find_package(MPI REQUIRED COMPONENTS CXX)
 find_package(PkgConfig REQUIRED)
-# libvtk9-dev pulls in the MPI build of HDF5 beside the serial one. vpump is a
-# serial-I/O code (MPI comes later through its own layer), so it names the
-# serial HDF5 explicitly and never lets FindHDF5 pick the h5cc wrapper.
+# libvtk9-dev pulls in the MPI build of HDF5 beside the serial one. vpump's
+# files are written by one process, so it names the serial HDF5 explicitly and
+# never lets FindHDF5 pick the h5cc wrapper.
 pkg_check_modules(HDF5 REQUIRED IMPORTED_TARGET hdf5-serial)
 pkg_check_modules(FFTW REQUIRED IMPORTED_TARGET fftw3)
 # FFTW's OpenMP threads (libfftw3-dev ships the library; fftw3.pc does not name it).

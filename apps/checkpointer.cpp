@@ -1,6 +1,7 @@
 #include "apps/checkpointer.hpp"
 
 #include <cstdint>
+#include <cstdlib>
 #include <filesystem>
 #include <map>
 #include <sstream>
@@ -35,21 +36,40 @@ void check_identity(const CheckpointReader& r, const CheckpointIdentity& run) {
            "a checkpoint of this structure");
 }
 
-void check_config(const CheckpointReader& r, const Config& config) {
+/// Whether this run's time.t_end (`now`) extends the checkpoint's (`then`):
+/// later is accepted, the same too (false), earlier refused.
+bool extends_t_end(const CheckpointReader& r, const std::string& then, const std::string& now) {
+  if (then == now) return false;
+  char* end_then = nullptr;
+  char* end_now = nullptr;
+  const double t_then = std::strtod(then.c_str(), &end_then), t_now = std::strtod(now.c_str(), &end_now);
+  if (*end_then == '\0' && *end_now == '\0' && t_now >= t_then) return t_now > t_then;
+  refuse(r, fmt::format("written with time.t_end = {}, this run has {}", then, now),
+         fmt::format("time.t_end = {} or later (a restart may extend its run, not shorten it)", then));
+}
+
+/// Whether the run extends the checkpoint's: every key but [output] the same, time.t_end possibly later.
+bool check_config(const CheckpointReader& r, const Config& config) {
   std::map<std::string, std::string> written;
   std::istringstream lines(r.text("config"));
   for (std::string line; std::getline(lines, line);) {
     const auto eq = line.find(" = ");
     if (eq != std::string::npos) written[line.substr(0, eq)] = line.substr(eq + 3);
   }
+  bool extends = false;
   for (const auto& [key, value] : config.entries()) {
     if (key.rfind("output.", 0) == 0) continue;
     const auto it = written.find(key);
     const std::string then = it == written.end() ? "(absent)" : it->second;
-    if (then != value)
+    if (key == "time.t_end" && it != written.end()) {
+      extends = extends_t_end(r, then, value);
+    } else if (then != value) {
       refuse(r, fmt::format("written with {} = {}, this run has {}", key, then, value),
-             "the checkpoint's own configuration (its run's config.resolved.ini; only [output] keys may differ)");
+             "the checkpoint's own configuration (its run's config.resolved.ini; only [output] keys may differ, "
+             "and time.t_end may be later)");
+    }
   }
+  return extends;
 }
 
 /// A restart continues the checkpoint's run in the checkpoint's own folder.
@@ -72,7 +92,7 @@ Restart open_restart(const RunOptions& options, const Config& config, const Chec
   Restart restart{std::make_unique<CheckpointReader>(options.restart), "", 0};
   const CheckpointReader& r = *restart.reader;
   check_identity(r, run);
-  check_config(r, config);
+  restart.extends = check_config(r, config);
   restart.folder = restart_folder(options);
   restart.first_step = r.integer("step");
   if (restart.first_step < 0 || restart.first_step > steps)
@@ -80,8 +100,9 @@ Restart open_restart(const RunOptions& options, const Config& config, const Chec
                                  restart.first_step, steps));
   // Everything is checked before the run folder is touched.
   r.verify();
-  check_resumable((std::filesystem::path(restart.folder) / "series.h5").string(), series_datasets,
-                  static_cast<std::uint64_t>(r.integer("series.rows")));
+  // An extended run resumes the series without the old last step's own sample, which a longer run never took.
+  restart.rows = static_cast<std::uint64_t>(r.integer(restart.extends ? "unforced.series.rows" : "series.rows"));
+  check_resumable((std::filesystem::path(restart.folder) / "series.h5").string(), series_datasets, restart.rows);
   return restart;
 }
 

@@ -5,8 +5,11 @@
 // folder. A restart's checkpoint is checked against the run before anything
 // is written (open_restart).
 #include <cstddef>
+#include <cstdint>
 #include <memory>
+#include <optional>
 #include <string>
+#include <vector>
 
 #include <fmt/format.h>
 
@@ -38,17 +41,21 @@ struct CheckpointIdentity {
   long long markers = 0;
 };
 
-/// A restart's checkpoint, checked; the folder it continues in; its step.
+/// A restart's checkpoint, checked; the folder it continues in; its step;
+/// whether it extends its run (a later time.t_end); the series rows it resumes at.
 struct Restart {
   std::unique_ptr<CheckpointReader> reader;  // null: a new run
   std::string folder;
   long first_step = 0;
+  bool extends = false;
+  std::uint64_t rows = 0;
 };
 
 /// Opens options.restart and checks it against the run about to continue
 /// it: the same solver, model, grid, structure and configuration (only the
-/// [output] keys may differ), a step within the run's `steps`, intact
-/// arrays, and a series.h5 beside it that holds the rows it counts.
+/// [output] keys may differ, and time.t_end may be later: the run is then
+/// extended), a step within the run's `steps`, intact arrays, and a
+/// series.h5 beside it that holds the rows it counts.
 /// Anything else is an InputError naming the difference; nothing is written.
 Restart open_restart(const RunOptions& options, const Config& config, const CheckpointIdentity& run, long steps,
                      const std::vector<std::string>& series_datasets);
@@ -65,9 +72,20 @@ class Checkpointer {
     return {S::name, S::program, Case::name, cells_text(model.grid()), model.structure().size()};
   }
 
+  /// Before the sample that only the run's last step takes (off the sample
+  /// grid): the rows and the model's figures without it, which a restart
+  /// extending the run resumes from, as a longer run never took that sample.
+  void before_end_sample() {
+    unforced_rows_ = series_.rows();
+    if constexpr (HasCheckpointState<Case>) unforced_model_ = values(model_.checkpoint_scalars());
+  }
+  /// Before the check that only the run's last step makes: the guards' maxima without it.
+  void before_end_check() { unforced_solver_ = values(solver_.checkpoint_scalars()); }
+
   /// The checkpoint after step n: the series flushed first, so that the rows
   /// it counts are on disk; then the whole state, into checkpoint.h5.tmp,
-  /// renamed when complete.
+  /// renamed when complete. The "unforced." keys are what a longer run has
+  /// at this step: the same, except after the last step's own sample or check.
   void write(long n) {
     series_.flush();
     CheckpointWriter w(folder_.file("checkpoint.h5"));
@@ -83,9 +101,9 @@ class Checkpointer {
     const auto& st = model_.structure();
     w.array("structure/position", st.position.data(), static_cast<std::size_t>(st.position.size()));
     w.array("structure/target", st.target.data(), static_cast<std::size_t>(st.target.size()));
-    for (const CheckpointScalar& v : solver_.checkpoint_scalars()) w.real(v.name, *v.value);
-    if constexpr (HasCheckpointState<Case>)
-      for (const CheckpointScalar& v : model_.checkpoint_scalars()) w.real(v.name, *v.value);
+    w.integer("unforced.series.rows", static_cast<long long>(unforced_rows_.value_or(series_.rows())));
+    write_scalars(w, solver_.checkpoint_scalars(), unforced_solver_);
+    if constexpr (HasCheckpointState<Case>) write_scalars(w, model_.checkpoint_scalars(), unforced_model_);
     flow_.save(w);
     series_.save(w);
     w.array("run/field_times", fields_.times());
@@ -96,24 +114,43 @@ class Checkpointer {
   }
 
   /// Everything the next step and the summary read, exactly as it was at
-  /// the checkpoint's step.
-  void restore(const CheckpointReader& r, long step) {
+  /// the checkpoint's step (in a run to the restart's t_end, if it extends
+  /// the run: the "unforced." figures, the loop samples of its window).
+  void restore(const CheckpointReader& r, long step, bool extends, const LoopWindow& window) {
     for (const StateArray& a : solver_.state()) r.array_into("fluid/" + a.name, a.data, a.size);
     auto& st = model_.structure();
     r.array_into("structure/position", st.position.data(), static_cast<std::size_t>(st.position.size()));
     r.array_into("structure/target", st.target.data(), static_cast<std::size_t>(st.target.size()));
     solver_.restored(step, r.real("run.ib_seconds"));
-    for (const CheckpointScalar& v : solver_.checkpoint_scalars()) *v.value = r.real(v.name);
+    const std::string prefix = extends ? "unforced." : "";
+    for (const CheckpointScalar& v : solver_.checkpoint_scalars()) *v.value = r.real(prefix + v.name);
     if constexpr (HasCheckpointState<Case>)
-      for (const CheckpointScalar& v : model_.checkpoint_scalars()) *v.value = r.real(v.name);
+      for (const CheckpointScalar& v : model_.checkpoint_scalars()) *v.value = r.real(prefix + v.name);
     flow_.load(r);
-    series_.load(r);
+    series_.load(r, window, solver_.dt());
     fields_.restore(r.array("run/field_times"));
     clock_.earlier_wall = r.real("run.wall_seconds");
     clock_.earlier_loop = r.real("run.loop_seconds");
   }
 
  private:
+  template <class Scalars>
+  static std::vector<double> values(const Scalars& scalars) {
+    std::vector<double> out;
+    for (const CheckpointScalar& v : scalars) out.push_back(*v.value);
+    return out;
+  }
+  /// The scalars now, and as "unforced." the values kept before the last step's own sample or check, if any.
+  template <class Scalars>
+  static void write_scalars(CheckpointWriter& w, const Scalars& scalars, const std::vector<double>& unforced) {
+    std::size_t i = 0;
+    for (const CheckpointScalar& v : scalars) {
+      w.real(v.name, *v.value);
+      w.real(std::string("unforced.") + v.name, unforced.empty() ? *v.value : unforced[i]);
+      ++i;
+    }
+  }
+
   const RunFolder& folder_;
   const Config& config_;
   S& solver_;
@@ -122,6 +159,8 @@ class Checkpointer {
   NetFlow& flow_;
   FieldDumps<Case>& fields_;
   RunClock& clock_;
+  std::optional<std::uint64_t> unforced_rows_;
+  std::vector<double> unforced_solver_, unforced_model_;
 };
 
 }  // namespace vpump

@@ -39,12 +39,17 @@ namespace {
 /// What follows a step, decided before it.
 struct StepPlan {
   bool sample = false, loop = false, check = false, fields = false, checkpoint = false, flush = false;
+  /// The sample and check the run's last step takes although off their
+  /// grids: a run extended by a restart does not have them (Checkpointer).
+  bool end_sample = false, end_check = false;
   bool named_sections = false;  // the sample reads the named sections
   /// Whether anything but the flux section reads the fields after the step
   /// (the LBM then makes its moments everywhere; else where needed, and the
   /// rest only if asked for after all, as by a signal's snapshot). A loop
-  /// step reads the sections only inside the loop window, checked after the step.
-  [[nodiscard]] bool reads_fields() const { return check || (named_sections && sample) || loop || fields || checkpoint; }
+  /// step reads the sections only from the loop window's start, checked after the step.
+  [[nodiscard]] bool reads_fields() const {
+    return check || end_check || (named_sections && (sample || end_sample)) || loop || fields || checkpoint;
+  }
 };
 
 /// The run's steps and the intervals, in steps, of what follows them.
@@ -65,9 +70,11 @@ struct Schedule {
 
   [[nodiscard]] StepPlan at(long n) const {
     StepPlan p;
-    p.sample = n % sample_every == 0 || n == steps;
+    p.sample = n % sample_every == 0;
+    p.end_sample = n == steps && !p.sample;
     p.loop = sections && loops.periods > 0 && n % loops.every == 0;
-    p.check = n % check_every == 0 || n == steps;
+    p.check = n % check_every == 0;
+    p.end_check = n == steps && !p.check;
     p.fields = field_every > 0 && n % field_every == 0;
     p.checkpoint = checkpoint_every > 0 && n % checkpoint_every == 0;
     // Without checkpoints the series is flushed every 20000 steps; with them
@@ -92,7 +99,9 @@ class Run {
         fields_(folder_, model, settings.field_interval > 0), flow_(settings.t_end, model.timing().period()),
         checkpointer_(folder_, config, solver, model, series_, flow_, fields_, clock_),
         summary_(folder_, settings, solver, model, flow_, clock_, options.quiet), guards_(solver, model) {
-    if (restart.reader) checkpointer_.restore(*restart.reader, first_step_);
+    if (restart.reader) checkpointer_.restore(*restart.reader, first_step_, restart.extends, schedule.loops);
+    // Extended: the checkpoint as the longer run has it at this step (its t_end, rows, maxima, loop samples).
+    if (restart.extends) checkpointer_.write(first_step_);
     guards_.keep_current();
     if (!restart.reader) {
       series_.sample(solver_, solver_.section(model_, model_.structure().position));
@@ -114,9 +123,11 @@ class Run {
         const auto s = solver_.section(model_, X);
         guards_.section(s);
         flow_.add(s.flux, solver_.time(), solver_.dt());
-        if (plan.sample) series_.sample(solver_, s);
-        if (plan.loop && schedule_.loops.contains(solver_.time(), solver_.dt())) series_.loop_sample(solver_);
-        if (plan.check) guards_.check();
+        if (plan.end_sample) checkpointer_.before_end_sample();
+        if (plan.sample || plan.end_sample) series_.sample(solver_, s);
+        if (plan.loop && schedule_.loops.collects(solver_.time(), solver_.dt())) series_.loop_sample(solver_);
+        if (plan.end_check) checkpointer_.before_end_check();
+        if (plan.check || plan.end_check) guards_.check();
         if (plan.fields) fields_.write_numbered(snapshot_now(solver_, model_));
         if (plan.checkpoint) checkpointer_.write(n);
         if (plan.flush) series_.flush();
@@ -166,14 +177,14 @@ class Run {
       std::cerr << fmt::format("{}: {}, kernel {}\n", S::program, model_.describe(), settings_.kernel.name());
       std::cerr << "  " << solver_.describe() << ", " << schedule_.steps << " steps -> " << folder.path << "\n";
       if (restart.reader)
-        std::cerr << fmt::format("  restarted from {} at step {} (t = {:.6g} s)\n", options_.restart, first_step_,
-                                 restart.reader->real("time"));
+        std::cerr << fmt::format("  restarted from {} at step {} (t = {:.6g} s){}\n", options_.restart, first_step_,
+                                 restart.reader->real("time"), restart.extends ? ", extended to the new time.t_end" : "");
     }
     return folder;
   }
   static std::optional<std::uint64_t> resume_rows(const Restart& restart) {
     if (!restart.reader) return std::nullopt;
-    return static_cast<std::uint64_t>(restart.reader->integer("series.rows"));
+    return restart.rows;
   }
 
   const RunOptions& options_;
@@ -223,7 +234,7 @@ int run_case(Config& config, const RunOptions& options, std::chrono::steady_cloc
   const Schedule schedule(settings, solver.dt(), model.timing().period(), named, sections);
   const Restart restart =
       options.restart.empty()
-          ? Restart{nullptr, settings.out, 0}
+          ? Restart{nullptr, settings.out, 0, false, 0}
           : open_restart(options, config, Checkpointer<S, Case>::identity(model), schedule.steps,
                          SeriesRecorder<Case>::datasets(model));
   if (options.check) return 0;

@@ -40,6 +40,30 @@ void LoopSamples::load(const CheckpointReader& r, int sections) {
   }
 }
 
+LoopSamples LoopSamples::within(const LoopWindow& w, double dt) const {
+  LoopSamples in;
+  for (std::size_t s = 0; s < time.size(); ++s)
+    if (w.contains(time[s], dt)) {
+      in.time.push_back(time[s]);
+      in.samples.push_back(samples[s]);
+    }
+  return in;
+}
+
+void LoopSamples::keep_collected(const LoopWindow& w, double dt) {
+  std::size_t kept = 0;
+  for (std::size_t s = 0; s < time.size(); ++s)
+    if (w.collects(time[s], dt)) {
+      if (kept != s) {
+        time[kept] = time[s];
+        samples[kept] = std::move(samples[s]);
+      }
+      ++kept;
+    }
+  time.resize(kept);
+  samples.resize(kept);
+}
+
 NamedSectionSeries::NamedSectionSeries(SeriesFile& series, const std::vector<double>& x, const char* flux_units,
                                        bool resume) {
   const std::size_t n = x.size();

@@ -30,6 +30,10 @@ struct LoopWindow {
   LoopWindow(const RunSettings& s, double period, double dt);
   /// Whether the step that ended at time t lies in the window.
   [[nodiscard]] bool contains(double t, double dt) const { return t >= t0 - 0.5 * dt && t < t1 - 0.5 * dt; }
+  /// Whether a loop step at time t is recorded: from the window's start to
+  /// the run's end, so that a restart extending the run (a later t_end, a
+  /// later window) finds every sample of its own window before the checkpoint.
+  [[nodiscard]] bool collects(double t, double dt) const { return t >= t0 - 0.5 * dt; }
 };
 
 /// Every section's samples over the loop window, and their times.
@@ -41,6 +45,11 @@ struct LoopSamples {
   void save(CheckpointWriter& w, int sections) const;
   /// Read back; an InputError if they are not of `sections` sections.
   void load(const CheckpointReader& r, int sections);
+  /// Those of the steps inside the window (what the loops are made of).
+  [[nodiscard]] LoopSamples within(const LoopWindow& w, double dt) const;
+  /// Drops the samples this window does not collect (those of an earlier
+  /// window, restored by a restart that extends the run).
+  void keep_collected(const LoopWindow& w, double dt);
 };
 
 /// The named sections' matrices in /sections (one row per sample).
@@ -118,7 +127,11 @@ class SeriesRecorder {
   [[nodiscard]] SeriesFile& file() { return *series_; }
   [[nodiscard]] const LoopSamples& loop_samples() const { return loop_; }
   void save(CheckpointWriter& w) const { loop_.save(w, sections_); }
-  void load(const CheckpointReader& r) { loop_.load(r, sections_); }
+  /// Read back, keeping what `window` collects.
+  void load(const CheckpointReader& r, const LoopWindow& window, double dt) {
+    loop_.load(r, sections_);
+    loop_.keep_collected(window, dt);
+  }
 
  private:
   Case& model_;

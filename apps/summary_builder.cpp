@@ -3,6 +3,10 @@
 #include <algorithm>
 #include <cmath>
 
+#include <fmt/format.h>
+
+#include "core/error.hpp"
+
 namespace vpump {
 
 void NetFlow::save(CheckpointWriter& w) const {
@@ -14,7 +18,10 @@ void NetFlow::save(CheckpointWriter& w) const {
 void NetFlow::load(const CheckpointReader& r) {
   integral_ = r.real("run.flux_integral");
   square_integral_ = r.real("run.flux_square_integral");
-  r.array_into("run/period_integral", per_period_.data(), per_period_.size());
+  const std::vector<double> periods = r.array("run/period_integral");
+  if (periods.size() > per_period_.size())
+    throw InputError(fmt::format("{}: checkpoint of {} periods, this run has {}", r.path(), periods.size(), per_period_.size()));
+  std::copy(periods.begin(), periods.end(), per_period_.begin());
 }
 
 // Net flow over the last whole periods. Those are the periodic steady state

@@ -60,6 +60,8 @@ class NetFlow {
   }
   [[nodiscard]] double integral() const { return integral_; }
   void save(CheckpointWriter& w) const;
+  /// Read back; the period integrals may be those of a shorter run (a
+  /// restart extending it), the later periods then still empty.
   void load(const CheckpointReader& r);
 
   /// The net flow over the last whole periods, into the summary (steady_state,
@@ -141,8 +143,8 @@ class SummaryBuilder {
     const double period = model_.timing().period();
     const NetFlow::LastPeriods last = flow_.summarize(summary_, window.whole, solver_.time());
     const bool steady = last.steady && last.steady->first_period <= window.whole - window.periods;
-    summary_["loops"] = loop_summary(series.loop_samples(), loop_sections(model_), period, window, settings_.loop_bins,
-                                     steady, series.file());
+    summary_["loops"] = loop_summary(series.loop_samples().within(window, solver_.dt()), loop_sections(model_), period,
+                                     window, settings_.loop_bins, steady, series.file());
     const double net = flow_.integral() / solver_.time();
     summary_["status"] = "completed";
     summary_["steps"] = steps;

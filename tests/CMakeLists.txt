@@ -61,6 +61,11 @@ add_test(NAME vpump_lbm.restart_is_bitwise_exact
                  $<TARGET_FILE:vpump_spectral> ${PROJECT_SOURCE_DIR}/apps/tank2d.ini ${PROJECT_SOURCE_DIR}/apps/loop3d.ini
                  ${CMAKE_CURRENT_BINARY_DIR}/scratch_restart)
 set_tests_properties(vpump_lbm.restart_is_bitwise_exact PROPERTIES ENVIRONMENT OMP_NUM_THREADS=1 TIMEOUT 1500)
+add_test(NAME vpump_lbm.restart_extends_a_run
+         COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/apps/test_extend.py $<TARGET_FILE:vpump_lbm>
+                 $<TARGET_FILE:vpump_spectral> ${PROJECT_SOURCE_DIR}/apps/tank2d.ini ${PROJECT_SOURCE_DIR}/apps/loop3d.ini
+                 ${CMAKE_CURRENT_BINARY_DIR}/scratch_extend)
+set_tests_properties(vpump_lbm.restart_extends_a_run PROPERTIES ENVIRONMENT OMP_NUM_THREADS=1 TIMEOUT 1500)
 
 # The fuzz target of the INI and --set parsing (libFuzzer needs clang, which
 # scripts/install-deps installs). Built with clang beside the GCC build: it

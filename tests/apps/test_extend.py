@@ -14,14 +14,20 @@ long run does not), with loop windows that start before and after T1; loop3d
 on the LBM, also off the sample grid (its volume figures come from the
 samples). Then a second restart of the completed extended run at the same
 t_end still equals the long run, and an earlier time.t_end is refused: exit 2,
-one line naming time.t_end, nothing changed.
+one line naming time.t_end, nothing changed. An extension killed with SIGKILL
+and restarted equals the long run. Early in a run (T2 = 1.5 T1, the long
+run's last checkpoint also at T1's last step), the short run's checkpoint
+records as "unforced." the rows and maxima the long run has there, which its
+last step's own sample and check changed.
 """
 import hashlib
 import json
 import os
 import shutil
+import signal
 import subprocess
 import sys
+import time
 
 import h5py
 import numpy as np
@@ -130,6 +136,29 @@ def case(name, exe, ini, sets, t1, t2, every):
           f"and the checkpoint bitwise equal; refused: {lines[0][:120]}")
 
 
+def killed_extension(name, exe, ini, sets, t1, t2, every):
+    """An extension killed (SIGKILL) after its first checkpoints, restarted at the new t_end, equals the long run."""
+    ref, cut = os.path.join(scratch, name + "_long"), fresh(name + "_killed")
+    sets = [*sets, "--set", f"output.checkpoint_interval={every!r}"]
+    r = run([exe, ini, *sets, "--set", f"time.t_end={t1!r}", "--quiet", "--out", cut])
+    assert r.returncode == 0, (name, r.stderr)
+    ckpt = os.path.join(cut, "checkpoint.h5")
+    long = [exe, ini, *sets, "--set", f"time.t_end={t2!r}", "--quiet", "--restart", ckpt]
+    p = subprocess.Popen(long, stderr=subprocess.PIPE, text=True)
+    since, written = os.path.getmtime(ckpt), 0
+    while p.poll() is None and written < 2:  # the extension's own checkpoint at T1, then the next
+        if os.path.getmtime(ckpt) > since:
+            since, written = os.path.getmtime(ckpt), written + 1
+        time.sleep(0.02)
+    p.kill()
+    p.communicate(timeout=600)
+    assert p.returncode == -signal.SIGKILL, f"{name}: the extension ended before it could be killed"
+    r = run(long)
+    assert r.returncode == 0, (name, "restarted", r.stderr)
+    n = same_runs(name, ref, cut)
+    print(f"{name}: killed after {written} checkpoints of the extension and restarted: {n} datasets bitwise equal")
+
+
 def scalars(path):
     with h5py.File(path, "r") as f:
         return {k: np.asarray(v).tobytes() for k, v in f.attrs.items() if k not in TIMINGS}
@@ -176,6 +205,7 @@ cases = [
 ]
 for c in cases:
     case(*c)
+killed_extension("lbm_tank2d", lbm, tank, TANK, 1.0, 2.0, 0.25)
 # Early in the run the flow speeds up: the last step's own check raises the guards' maxima.
 changed = unforced_case("lbm_tank2d_early", lbm, tank, TANK, 206 / 4096)
 changed += unforced_case("spectral_tank2d_early", spectral, tank, TANK, 206 / 4096)

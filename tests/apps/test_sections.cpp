@@ -8,7 +8,9 @@
 #include <fmt/format.h>
 
 #include <cmath>
+#include <cstdint>
 #include <cstring>
+#include <limits>
 #include <string>
 #include <vector>
 
@@ -57,6 +59,40 @@ void expect_partial_sections_exact(const std::string& ini, const std::vector<std
   EXPECT_GT(largest, 0.0) << "the fluid did move through the section";
 }
 
+/// The marks themselves, whatever extra moments the fluid makes: after some
+/// steps, every node mark_section_nodes leaves unmarked is set to NaN in a
+/// copy of the fields, and the section measured on the copy must be the
+/// section on the fields, bit for bit (a node read but not marked would make
+/// it NaN).
+template <class Case>
+void expect_marks_cover_the_section(const std::string& ini, const std::vector<std::string>& overrides, int steps) {
+  Config config = Config::load(vpump::test::shipped(ini), overrides, vpump_schema());
+  const RunSettings settings = RunSettings::from_config(config, "unused");
+  Case model(config);
+  LbmSolver<Case> solver(config, settings, model);
+  for (int n = 0; n < steps; ++n) solver.step(true);
+  const auto& f = solver.fluid();
+  const auto& g = f.grid();
+  std::vector<std::uint8_t> mask(g.storage_size(), 0);
+  model.mark_section_nodes(g, mask);
+  std::vector<double> u(f.velocity().component(Case::flux_axis), f.velocity().component(Case::flux_axis) + g.storage_size());
+  std::vector<double> rho(f.density().component(0), f.density().component(0) + g.storage_size());
+  const auto& X = model.structure().position;
+  const auto exact = model.measure(X, g, u.data(), rho.data(), {}, {});
+  std::size_t marked = 0;
+  for (std::size_t i = 0; i < mask.size(); ++i) {
+    marked += mask[i];
+    if (!mask[i]) u[i] = rho[i] = std::numeric_limits<double>::quiet_NaN();
+  }
+  ASSERT_GT(marked, 0u);
+  ASSERT_LT(marked, mask.size()) << "every node marked: the test would prove nothing";
+  const auto poisoned = model.measure(X, g, u.data(), rho.data(), {}, {});
+  ASSERT_EQ(std::memcmp(&poisoned, &exact, sizeof exact), 0)
+      << Case::name << ": the section read a node it did not mark (flux " << poisoned.flux << ", " << exact.flux
+      << " on the whole fields)";
+  EXPECT_NE(exact.flux, 0.0) << "the fluid did move through the section";
+}
+
 }  // namespace
 
 // The fluid may make the moments of a few nodes more than it is asked for
@@ -75,4 +111,18 @@ TEST(LbmSection, Tank2DSectionReadsOnlyTheNodesItMarks) {
 // way between two node planes, where the tricubic samples read all four.
 TEST(LbmSection, Loop3DSectionReadsOnlyTheNodesItMarks) {
   expect_partial_sections_exact<Loop3DCase>("loop3d.ini", {"domain.cells=16 63 32", "loop3d.box=4 15.75 8"}, 100);
+}
+
+// The same property on the marks alone: in 3D the fluid makes whole x rows,
+// and every row through the loop's disk also crosses the tube's wall, whose
+// stencils' nodes are needed anyway, so the test above cannot see a missing
+// section mark there; this one can.
+TEST(LbmSection, MarkedNodesCoverWhatTheSectionReads) {
+  const double h = 20.0 / 256;
+  for (int k = 0; k < 4; ++k) {
+    const std::string x = fmt::format("diagnostics.flux_x={:.17g}", 12.0 + (k + 0.37) * h);
+    expect_marks_cover_the_section<Tank2DCase>("tank2d.ini", {"domain.cells=256 64", "pump.frequency=5", x}, 60);
+  }
+  expect_marks_cover_the_section<Loop3DCase>("loop3d.ini", {"domain.cells=16 63 32", "loop3d.box=4 15.75 8"}, 60);
+  expect_marks_cover_the_section<Loop3DCase>("loop3d.ini", {"domain.cells=16 64 32"}, 60);
 }

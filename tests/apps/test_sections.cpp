@@ -36,12 +36,25 @@ static_assert(MeasuresTubeSections<LbmSolver<Tank2DCase>, Tank2DCase> &&
 
 namespace {
 
+/// A shipped configuration with overrides, its model and its LBM solver.
+template <class Case>
+struct LbmCase {
+  Config config;
+  RunSettings settings;
+  Case model;
+  LbmSolver<Case> solver;
+  LbmCase(const std::string& ini, const std::vector<std::string>& overrides)
+      : config(Config::load(vpump::test::shipped(ini), overrides, vpump_schema())),
+        settings(RunSettings::from_config(config, "unused")),
+        model(config),
+        solver(config, settings, model) {}
+};
+
 template <class Case>
 void expect_partial_sections_exact(const std::string& ini, const std::vector<std::string>& overrides, int steps) {
-  Config config = Config::load(vpump::test::shipped(ini), overrides, vpump_schema());
-  const RunSettings settings = RunSettings::from_config(config, "unused");
-  Case model(config);
-  LbmSolver<Case> solver(config, settings, model);
+  LbmCase<Case> c(ini, overrides);
+  Case& model = c.model;
+  LbmSolver<Case>& solver = c.solver;
   const auto& f = solver.fluid();
   const auto& X = model.structure().position;
   double largest = 0.0;
@@ -66,10 +79,9 @@ void expect_partial_sections_exact(const std::string& ini, const std::vector<std
 /// it NaN).
 template <class Case>
 void expect_marks_cover_the_section(const std::string& ini, const std::vector<std::string>& overrides, int steps) {
-  Config config = Config::load(vpump::test::shipped(ini), overrides, vpump_schema());
-  const RunSettings settings = RunSettings::from_config(config, "unused");
-  Case model(config);
-  LbmSolver<Case> solver(config, settings, model);
+  LbmCase<Case> c(ini, overrides);
+  Case& model = c.model;
+  LbmSolver<Case>& solver = c.solver;
   for (int n = 0; n < steps; ++n) solver.step(true);
   const auto& f = solver.fluid();
   const auto& g = f.grid();

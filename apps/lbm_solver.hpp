@@ -43,7 +43,9 @@ class LbmSolver {
       : u_ref_(c.positive("lbm.u_ref")),
         mach_limit_(c.real_in("lbm.mach_limit", 0.0, 1.0)),
         collision_(collision_params(c)),
-        units_(model.grid().h, lbm_dt(c, s, model.grid().h, u_ref_), s.viscosity / s.density, s.density),
+        scaling_(c.choice("lbm.scaling", {"acoustic", "diffusive"})),
+        units_(model.grid().h, lbm_dt(c, s, model.grid(), u_ref_, scaling_ == "diffusive"), s.viscosity / s.density,
+               s.density),
         slabs_(decompose(model.grid(), s.kernel, model.structure().position)),
         coupling_(model.structure(), model.grid(), units_, collision_, s.kernel, model.drive(),
                   slabs_ ? &*slabs_ : nullptr),
@@ -157,6 +159,7 @@ class LbmSolver {
     j["max_mach"] = max_mach_;
     j["mass_drift_rel"] = drift;
     j["mass_drift_rel_max"] = std::max(max_mass_drift_, drift);
+    j["scaling"] = scaling_;
     j["tau"] = units_.tau();
     j["nu_lb"] = units_.nu_lb();
     j["grid_reynolds_u_ref"] = units_.grid_reynolds(u_ref_);
@@ -215,10 +218,27 @@ class LbmSolver {
     p.precision = lbm::precision_from_name(c.choice("lbm.precision", {"double", "single"}));
     return p;
   }
-  static double lbm_dt(Config& c, const RunSettings& s, double h, double u_ref) {
+  /// Acoustic scaling: lbm.mach at u_ref on this grid (dt ~ h, tau - 1/2 ~ 1/h).
+  /// Diffusive scaling: the tau of acoustic scaling on the reference grid of
+  /// lbm.reference_nx cells along x, kept on every grid (dt ~ h^2, Ma ~ h): the
+  /// route to the incompressible limit (docs/model.md).
+  static double lbm_dt(Config& c, const RunSettings& s, const Grid<D>& grid, double u_ref, bool diffusive) {
     double dt = 0.0;
+    const double h = grid.h;
+    long ref_nx = Case::lbm_reference_nx;
+    if (!c.is_auto("lbm.reference_nx")) {
+      ref_nx = c.integer("lbm.reference_nx");
+      if (ref_nx < 1 || ref_nx > 1 << 16) c.reject("lbm.reference_nx", "a whole number of cells in [1, 65536]");
+    }
+    c.resolve("lbm.reference_nx", std::to_string(ref_nx));
     if (c.is_auto("time.dt")) {
-      dt = lbm::UnitConverter::dt_for_mach(c.real_in("lbm.mach", 0.0, 0.5), u_ref, h);
+      const double mach = c.real_in("lbm.mach", 0.0, 0.5);
+      if (diffusive) {
+        const double h_ref = h * grid.cells[0] / static_cast<double>(ref_nx);
+        dt = lbm::UnitConverter::dt_for_mach(mach, u_ref, h_ref) * (h / h_ref) * (h / h_ref);
+      } else {
+        dt = lbm::UnitConverter::dt_for_mach(mach, u_ref, h);
+      }
       c.resolve("time.dt", exact(dt));
     } else {
       dt = c.positive("time.dt");
@@ -266,6 +286,7 @@ class LbmSolver {
 
   double u_ref_, mach_limit_;
   lbm::CollisionParams collision_;
+  std::string scaling_;
   lbm::UnitConverter units_;
   std::optional<Slabs<D>> slabs_;
   LbmCoupling<typename Case::Lattice> coupling_;

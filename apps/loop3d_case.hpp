@@ -29,6 +29,7 @@ struct Loop3DCase {
   using Sample = DiskSample;                    // at the top tube's disk: Q, P, its radius and area
   static constexpr int flux_axis = 1;           // Q = Int u_y dA through the top tube's disk
   static constexpr double spectral_dt = 0.001;  // the paper's step (docs/model.md §6)
+  static constexpr int lbm_reference_nx = 32;  // the default grid's cells along x (lbm.scaling = diffusive)
 
   Loop3D m;
   double volume0 = 0.0, volume = 0.0, max_drift = 0.0;

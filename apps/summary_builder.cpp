@@ -134,7 +134,9 @@ nlohmann::json space_average(const SectionLoops& l, int named) {
       se += l.elastic_power[k];
       ++n_open;
     }
+  // The sum as well as the mean: the paper's Table 3 "net signed area" is of the sum's size.
   return {{"signed_area", n_open ? finite(sa / n_open) : nlohmann::json(nullptr)},
+          {"signed_area_sum", n_open ? finite(sa) : nlohmann::json(nullptr)},
           {"pressure_power", n_open ? finite(sp / n_open) : nlohmann::json(nullptr)},
           {"elastic_power", n_open ? finite(se / n_open) : nlohmann::json(nullptr)},
           {"open_sections", n_open}};

@@ -2,7 +2,9 @@
 // Model tank2d: the open tube in the tank (docs/model.md, tank2d), as a Model
 // with tube sections (apps/model_case.hpp).
 #include <cmath>
+#include <algorithm>
 #include <cstdint>
+#include <limits>
 #include <string>
 #include <vector>
 
@@ -28,6 +30,7 @@ struct Tank2DCase {
   // The paper's 0.00195 s blows up at 512x128 and 0.001 s passes the CFL limit
   // at 2.15 Hz after 27 s (docs/validation.md): 0.0005 s is the default.
   static constexpr double spectral_dt = 0.0005;
+  static constexpr int lbm_reference_nx = 512;  // the default grid's cells along x (lbm.scaling = diffusive)
 
   Tank2D m;
   std::vector<FlowSection> sections;  // the paper's five named ones, then N evenly spaced
@@ -83,10 +86,20 @@ struct Tank2DCase {
   [[nodiscard]] int loop_sections() const { return static_cast<int>(sections.size()) - named; }
   [[nodiscard]] double section_position(int k) const { return sections[k].x; }
   static constexpr const char* section_units = "cm^2/s";
-  [[nodiscard]] static std::vector<std::string> columns() { return {"time", "flux", "pressure", "width"}; }
-  [[nodiscard]] static std::vector<std::string> units() { return {"s", "cm^2/s", "dyn/cm^2", "cm"}; }
-  [[nodiscard]] std::vector<double> row(double t, const TubeSample& s, const Points<2>&) const {
-    return {t, s.flux, s.pressure, s.width};
+  /// width: the walls' distance at the flux section; min_width: the smallest
+  /// distance between facing wall points along the whole tube (its narrowest
+  /// opening, in the pumped part while it squeezes).
+  [[nodiscard]] static std::vector<std::string> columns() { return {"time", "flux", "pressure", "width", "min_width"}; }
+  [[nodiscard]] static std::vector<std::string> units() { return {"s", "cm^2/s", "dyn/cm^2", "cm", "cm"}; }
+  [[nodiscard]] std::vector<double> row(double t, const TubeSample& s, const Points<2>& X) const {
+    return {t, s.flux, s.pressure, s.width, min_width(X)};
+  }
+  /// Facing points share their index along the two open fibers (geometry/tank2d.cpp).
+  [[nodiscard]] double min_width(const Points<2>& X) const {
+    double w = std::numeric_limits<double>::infinity();
+    for (int k = 0; k < m.section.lower.count; ++k)
+      w = std::min(w, (X.col(m.section.upper.first + k) - X.col(m.section.lower.first + k)).norm());
+    return w;
   }
   void attributes(SeriesFile& f) const { f.attribute("flux_x", m.section.x); }
   void summarize(nlohmann::json& j) const { j["flux_x"] = m.section.x; }

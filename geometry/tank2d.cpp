@@ -61,10 +61,14 @@ Tank2DParams Tank2DParams::from_config(const Config& c) {
   p.tube_start = c.is_auto("tank2d.tube_start") ? p.box[0] / 3 : c.real_in("tank2d.tube_start", 0.0, p.box[0], true);
   p.tube_end = c.is_auto("tank2d.tube_end") ? 2 * p.box[0] / 3 : c.real_in("tank2d.tube_end", 0.0, p.box[0]);
   if (!(p.tube_end > p.tube_start)) c.reject("tank2d.tube_end", fmt::format("a value above tank2d.tube_start = {}", p.tube_start));
-  p.tank_inset = c.real_in("tank2d.tank_inset", 0.0, std::min(p.box[0], p.box[1]) / 2);
-  if (p.tube_start <= p.tank_inset || p.tube_end >= p.box[0] - p.tank_inset ||
-      p.tube_center_y - p.tube_radius <= p.tank_inset || p.tube_center_y + p.tube_radius >= p.box[1] - p.tank_inset)
-    c.reject("tank2d.tank_inset", "an inset that leaves the tube strictly inside the tank");
+  const auto inset = c.reals("tank2d.tank_inset");
+  if (inset.size() == 1 || inset.size() == 2) p.tank_inset = {inset.front(), inset.back()};
+  if ((inset.size() != 1 && inset.size() != 2) || !(p.tank_inset[0] > 0) || !(p.tank_inset[1] > 0) ||
+      p.tube_start <= p.tank_inset[0] || p.tube_end >= p.box[0] - p.tank_inset[0] ||
+      p.tube_center_y - p.tube_radius <= p.tank_inset[1] || p.tube_center_y + p.tube_radius >= p.box[1] - p.tank_inset[1])
+    c.reject("tank2d.tank_inset",
+             "one positive inset for every side, or two (from the left and right sides, from the bottom and top), "
+             "in cm, that leave the tube strictly inside the tank");
   p.spacing_per_h = c.real_in("tank2d.spacing_per_h", 0.0, 1.0);
   p.tube_tether = c.real_in("tank2d.tube_tether", 0.0, 1e12, true);
   p.tank_tether = c.real_in("tank2d.tank_tether", 0.0, 1e12, true);
@@ -110,8 +114,8 @@ Tank2D build_tank2d(const Tank2DParams& p) {
 
   // Rigid tank: one closed rectangular fiber, counter-clockwise from its lower
   // left corner. Each side gets its own even spacing (4704 points at 512 x 128).
-  const double x0 = p.tank_inset, x1 = p.box[0] - p.tank_inset;
-  const double y0 = p.tank_inset, y1 = p.box[1] - p.tank_inset;
+  const double x0 = p.tank_inset[0], x1 = p.box[0] - p.tank_inset[0];
+  const double y0 = p.tank_inset[1], y1 = p.box[1] - p.tank_inset[1];
   const Eigen::Vector2d corners[4] = {{x0, y0}, {x1, y0}, {x1, y1}, {x0, y1}};
   std::vector<Eigen::Vector2d> tank;
   std::vector<double> tank_measure;

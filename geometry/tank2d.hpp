@@ -18,7 +18,9 @@ struct Tank2DParams {
   double tube_radius = 0.5;
   double tube_start = 20.0 / 3.0;        // x of the tube's left end
   double tube_end = 40.0 / 3.0;          // x of the tube's right end
-  double tank_inset = 0.5078125;         // 13 h at 512 x 128, deduced from M2 = 4704
+  // Inset of the tank from the left/right and the bottom/top sides of the box:
+  // 13 h at 512 x 128 on every side, deduced from M2 = 4704 with equal insets.
+  std::array<double, 2> tank_inset{0.5078125, 0.5078125};
   double spacing_per_h = 0.25;           // Lagrangian spacing ds <= h / 4
   double tube_tether = 900.0;
   double tank_tether = 26000.0;

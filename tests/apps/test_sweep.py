@@ -49,6 +49,30 @@ for bad in (["--param", "pump.frequency", "--values", "3:1:1"], ["--param", "pum
     p3 = subprocess.run([sweep, ini, *bad, *common, "--out", out], stderr=subprocess.PIPE, text=True)
     assert p3.returncode == 2, (bad, p3.returncode, p3.stderr)
     assert not os.path.exists(os.path.join(out, "cases")), bad
+# --archive: the completed cases' summaries are kept apart from the run folders, and a sweep into a fresh
+# folder with the same archive runs only the cases missing there (a sweep moved to another machine).
+archive, moved = scratch + "_archive", scratch + "_moved"
+for d in (archive, moved):
+    shutil.rmtree(d, ignore_errors=True)
+first = [a if a != scratch else scratch + "_first" for a in args] + ["--archive", archive,
+                                                                     "--checkpoint-interval", "0.1"]
+shutil.rmtree(scratch + "_first", ignore_errors=True)
+p8 = subprocess.run(first, stderr=subprocess.PIPE, text=True)
+assert p8.returncode == 3, p8.stderr
+assert sorted(os.listdir(archive)) == ["pump-frequency=10_spectral-cfl_limit=1.json",
+                                       "pump-frequency=5_spectral-cfl_limit=1.json"], os.listdir(archive)
+p9 = subprocess.run([a if a != scratch else moved for a in args] + ["--archive", archive],
+                    stderr=subprocess.PIPE, text=True)
+assert p9.returncode == 3 and p9.stderr.count("(already done)") == 2, p9.stderr
+assert sorted(os.listdir(os.path.join(moved, "cases"))) == ["pump-frequency=10_spectral-cfl_limit=1e-9",
+                                                            "pump-frequency=5_spectral-cfl_limit=1e-9"]
+with open(os.path.join(moved, "sweep.csv")) as f:
+    moved_rows = {(r["pump.frequency"], r["spectral.cfl_limit"]): r["net_flow"] for r in csv.DictReader(f)}
+assert moved_rows[("10", "1")] == {(r["pump.frequency"], r["spectral.cfl_limit"]): r["net_flow"]
+                                   for r in rows}[("10", "1")], moved_rows
+p10 = subprocess.run([sweep, ini, "--param", "pump.frequency", "--values", "5", *common, "--out", moved,
+                      "--archive", os.path.join(moved, "sweep.csv")], stderr=subprocess.PIPE, text=True)
+assert p10.returncode == 2 and "--archive" in p10.stderr, p10.stderr
 print("vpump_sweep: ok")
 
 # vpump_plot on one of the sweep's runs and on the sweep itself.

@@ -52,6 +52,12 @@ add_test(NAME vpump_sweep.slurm_array
                  ${PROJECT_BINARY_DIR}/apps/vpump_sweep ${PROJECT_SOURCE_DIR}/apps/tank2d.ini
                  ${CMAKE_CURRENT_BINARY_DIR}/scratch_sweep_slurm)
 set_tests_properties(vpump_sweep.slurm_array PROPERTIES ENVIRONMENT OMP_NUM_THREADS=1 PROCESSORS 2 TIMEOUT 900)
+# Two cases at once, one thread each: both cores.
+add_test(NAME tank2d.grid_convergence
+         COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/apps/test_convergence.py
+                 $<TARGET_FILE:vpump_lbm> $<TARGET_FILE:vpump_spectral> ${PROJECT_SOURCE_DIR}/apps/tank2d.ini
+                 ${CMAKE_CURRENT_BINARY_DIR}/scratch_convergence)
+set_tests_properties(tank2d.grid_convergence PROPERTIES PROCESSORS 2 TIMEOUT 900)
 add_test(NAME claim_count.known_cases
          COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/apps/test_claim.py
                  ${PROJECT_SOURCE_DIR}/scripts/claim-count ${CMAKE_CURRENT_BINARY_DIR}/scratch_claim)

@@ -65,7 +65,17 @@ assert abs(r["net_flow"]["spearman_abs"] + 1.0) < 1e-12, r
 text = subprocess.run([claim, sweep, run, "--table"], capture_output=True, text=True, check=True).stdout
 assert "signs agree in 3 of 5 cases" in text and "**no**" in text and "skipped 2" in text, text
 
-for bad in ([os.path.join(scratch, "missing")], [sweep, "--sigma", "-1"]):
+# A folder of archived summaries (vpump_sweep --archive) and a folder of run folders count as their cases.
+archive, runs = os.path.join(scratch, "archive"), os.path.join(scratch, "runs")
+os.makedirs(archive)
+os.makedirs(os.path.join(runs, "one"))
+shutil.copy(os.path.join(run, "summary.json"), os.path.join(archive, "pump-frequency=2.95.json"))
+shutil.copy(os.path.join(run, "summary.json"), os.path.join(runs, "one", "summary.json"))
+r = json.loads(subprocess.run([claim, archive, runs, "--json"], capture_output=True, text=True, check=True).stdout)
+assert r["cases"] == 2 and r["net_flow"]["agree"] == 2, r
+os.makedirs(os.path.join(scratch, "empty"))
+
+for bad in ([os.path.join(scratch, "missing")], [sweep, "--sigma", "-1"], [os.path.join(scratch, "empty")]):
     p = subprocess.run([claim, *bad], capture_output=True, text=True)
     assert p.returncode == 2 and "claim-count:" in p.stderr, (bad, p.returncode, p.stderr)
 print("claim-count: all checks passed")

@@ -7,6 +7,7 @@
 #include <charconv>
 #include <cmath>
 #include <cstdio>
+#include <cstring>
 #include <fmt/format.h>
 #include <sstream>
 
@@ -20,6 +21,22 @@ std::string join(const std::vector<std::string>& items, const char* sep = ", ") 
   std::string out;
   for (std::size_t i = 0; i < items.size(); ++i) out += (i ? sep : "") + items[i];
   return out;
+}
+
+/// `text` as '; ' comment lines of at most about 100 characters, split at
+/// spaces (a resolved INI must read back through inih's line buffer).
+std::string comment_lines(const std::string& text) {
+  std::string out, line;
+  std::istringstream words(text);
+  std::string word;
+  while (words >> word) {
+    if (!line.empty() && line.size() + 1 + word.size() > 100) {
+      out += "; " + line + "\n";
+      line.clear();
+    }
+    line += (line.empty() ? "" : " ") + word;
+  }
+  return out + "; " + line + "\n";
 }
 
 std::string trim(const std::string& s) {
@@ -123,10 +140,19 @@ Config Config::load(const std::string& path, const std::vector<std::string>& ove
   std::map<std::string, std::string> seen;
   ParseState state{&c, &schema, path, {}, &seen, file, 0};
   // inih reads one line per reader call, so the reader keeps the line number.
+  // A line longer than inih's buffer would come back in pieces, each parsed as a
+  // line of its own: refuse it instead.
   auto reader = [](char* str, int num, void* user) -> char* {
     auto* st = static_cast<ParseState*>(user);
     char* got = std::fgets(str, num, st->file);
-    if (got) ++st->line;
+    if (!got) return nullptr;
+    ++st->line;
+    const std::size_t len = std::strlen(got);
+    if (len + 1 == static_cast<std::size_t>(num) && got[len - 1] != '\n' && !std::feof(st->file)) {
+      st->error = fmt::format("{}:{}: line longer than {} characters; accepted: shorter lines (a long comment can be "
+                              "split over several ';' lines)", st->path, st->line, num - 2);
+      return nullptr;
+    }
     return got;
   };
   // inih calls the handler once per key; returning 0 stops the parse.
@@ -271,7 +297,8 @@ std::string Config::resolved_ini() const {
       const std::string key = section + "." + name;
       const auto* spec = schema_->find(key);
       const auto& v = value(key);
-      out += fmt::format("; {} (from {})\n{} = {}\n", spec->description, v.origin, name, v.text);
+      out += comment_lines(fmt::format("{} (from {})", spec->description, v.origin));
+      out += fmt::format("{} = {}\n", name, v.text);
     }
   }
   return out;

@@ -3,6 +3,7 @@
 
 #include <filesystem>
 #include <fstream>
+#include <sstream>
 
 #include "apps/schema.hpp"
 #include "core/config.hpp"
@@ -80,6 +81,13 @@ TEST(Config, MissingFileAndDuplicatesAreInputErrors) {
   EXPECT_NE(error_of([&] { Config::load(dup, {}, vpump_schema()); }).find("given twice"), std::string::npos);
 }
 
+TEST(Config, ALineLongerThanTheParsersBufferIsRefusedWithItsLine) {
+  // A long line would otherwise come back in pieces, the rest read as a line of its own.
+  const auto path = write_ini("long", "[pump]\n; " + std::string(300, 'x') + " frequency = 2\nfrequency = 3\n");
+  const std::string e = error_of([&] { Config::load(path, {}, vpump_schema()); });
+  EXPECT_NE(e.find(path + ":2: line longer than"), std::string::npos) << e;
+}
+
 TEST(Config, ResolvedIniListsEveryKeyAndReadsBack) {
   Config c = Config::from_overrides({"pump.frequency=3"}, vpump_schema());
   c.resolve("time.dt", "0.0001");
@@ -87,4 +95,7 @@ TEST(Config, ResolvedIniListsEveryKeyAndReadsBack) {
   const Config back = Config::load(path, {}, vpump_schema());
   for (const auto& k : vpump_schema().keys()) EXPECT_EQ(back.text(k.key), c.text(k.key)) << k.key;
   EXPECT_DOUBLE_EQ(back.real("time.dt"), 1e-4);
+  // every line fits the parser's buffer, however long a key's description
+  std::istringstream lines(c.resolved_ini());
+  for (std::string line; std::getline(lines, line);) EXPECT_LT(line.size(), 150u) << line;
 }

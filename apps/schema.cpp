@@ -21,7 +21,9 @@ const Schema& vpump_schema() {
         .add("tank2d.tube_radius", "0.5", "tube half-width r, cm")
         .add("tank2d.tube_start", "auto", "x of the tube's left end, cm; auto: X/3")
         .add("tank2d.tube_end", "auto", "x of the tube's right end, cm; auto: 2X/3")
-        .add("tank2d.tank_inset", "0.5078125", "inset of the rigid tank from the box, cm: one value for every side (13h at 512x128), or two: from the left and right, from the bottom and top")
+        .add("tank2d.tank_inset", "0.5078125",
+             "inset of the rigid tank from the box, cm: one value for every side (13h at 512x128), or two: from "
+             "the left and right, from the bottom and top")
         .add("tank2d.spacing_per_h", "0.25", "largest Lagrangian spacing, in meshwidths")
         .add("tank2d.tube_tether", "900", "tether stiffness c_t on every tube point")
         .add("tank2d.tank_tether", "26000", "tether stiffness c_t on the tank")
@@ -39,7 +41,8 @@ const Schema& vpump_schema() {
         .add("lbm.scaling", "acoustic",
              "how time.dt = auto follows the grid: acoustic (lbm.mach on every grid, dt ~ h) or diffusive (the tau of "
              "lbm.mach on the reference grid on every grid, dt ~ h^2, Ma ~ h: the incompressible limit as h -> 0)")
-        .add("lbm.reference_nx", "auto", "cells along x of diffusive scaling's reference grid; auto: the default grid's (512 tank2d, 32 loop3d)")
+        .add("lbm.reference_nx", "auto",
+             "cells along x of diffusive scaling's reference grid; auto: the default grid's (512 tank2d, 32 loop3d)")
         .add("lbm.u_ref", "30", "reference speed for the Mach target, cm/s (measured peak ~27 cm/s at 2.15 Hz)")
         .add("lbm.precision", "double",
              "storage of the populations: double, or single (f - w in float, half the memory; arithmetic stays double)")

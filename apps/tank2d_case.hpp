@@ -1,8 +1,8 @@
 #pragma once
 // Model tank2d: the open tube in the tank (docs/model.md, tank2d), as a Model
 // with tube sections (apps/model_case.hpp).
-#include <cmath>
 #include <algorithm>
+#include <cmath>
 #include <cstdint>
 #include <limits>
 #include <string>

@@ -52,6 +52,10 @@ INSTANTIATE_TEST_SUITE_P(
         BadInput{"negative_sections", "--set diagnostics.sections=-1", "diagnostics.sections"},
         BadInput{"too_few_loop_bins", "--set diagnostics.loop_bins=2", "accepted: a whole number of bins in [8, 100000]"},
         BadInput{"zero_loop_periods", "--set diagnostics.loop_periods=0", "diagnostics.loop_periods"},
+        BadInput{"unknown_scaling", "--set lbm.scaling=viscous", "accepted: one of acoustic, diffusive"},
+        BadInput{"zero_reference_nx", "--set lbm.scaling=diffusive --set lbm.reference_nx=0", "lbm.reference_nx"},
+        BadInput{"three_insets", "--set 'tank2d.tank_inset=0.5 0.5 0.5'", "tank2d.tank_inset"},
+        BadInput{"inset_past_the_tube", "--set 'tank2d.tank_inset=0.5 2.1'", "strictly inside the tank"},
         BadInput{"bad_threads", "--threads 0", "command line"},
         BadInput{"unknown_option", "--frobnicate", "command line"}),
     [](const auto& info) { return info.param.name; });

@@ -62,8 +62,9 @@ Tank2DParams Tank2DParams::from_config(const Config& c) {
   p.tube_end = c.is_auto("tank2d.tube_end") ? 2 * p.box[0] / 3 : c.real_in("tank2d.tube_end", 0.0, p.box[0]);
   if (!(p.tube_end > p.tube_start)) c.reject("tank2d.tube_end", fmt::format("a value above tank2d.tube_start = {}", p.tube_start));
   const auto inset = c.reals("tank2d.tank_inset");
-  if (inset.size() == 1 || inset.size() == 2) p.tank_inset = {inset.front(), inset.back()};
-  if ((inset.size() != 1 && inset.size() != 2) || !(p.tank_inset[0] > 0) || !(p.tank_inset[1] > 0) ||
+  const bool one_or_two = inset.size() == 1 || inset.size() == 2;
+  if (one_or_two) p.tank_inset = {inset.front(), inset.back()};
+  if (!one_or_two || !(p.tank_inset[0] > 0) || !(p.tank_inset[1] > 0) ||
       p.tube_start <= p.tank_inset[0] || p.tube_end >= p.box[0] - p.tank_inset[0] ||
       p.tube_center_y - p.tube_radius <= p.tank_inset[1] || p.tube_center_y + p.tube_radius >= p.box[1] - p.tank_inset[1])
     c.reject("tank2d.tank_inset",

@@ -1,12 +1,16 @@
 #!/usr/bin/python3
 """vpump_sweep on a tiny grid: parallel cases, a failed case recorded without
-stopping the sweep, sweep.csv and sweep.h5, resuming, and invalid input.
+stopping the sweep, sweep.csv and sweep.h5, resuming (from the archive, and
+an interrupted case from its checkpoint), and invalid input.
 Usage: test_sweep.py VPUMP_SWEEP INI SCRATCH"""
 import csv
+import json
 import os
 import shutil
+import signal
 import subprocess
 import sys
+import time
 
 import h5py
 
@@ -73,6 +77,40 @@ assert moved_rows[("10", "1")] == {(r["pump.frequency"], r["spectral.cfl_limit"]
 p10 = subprocess.run([sweep, ini, "--param", "pump.frequency", "--values", "5", *common, "--out", moved,
                       "--archive", os.path.join(moved, "sweep.csv")], stderr=subprocess.PIPE, text=True)
 assert p10.returncode == 2 and "--archive" in p10.stderr, p10.stderr
+# A sweep stopped by SIGTERM (its cases write their checkpoints) and run again continues each case from its
+# checkpoint, to the same result as a sweep never stopped.
+one = [sweep, ini, "--param", "pump.frequency", "--values", "5", "--solver", "spectral", "--set", "domain.cells=128 32",
+       "--set", "time.t_end=4", "--set", "time.dt=0.001", "--set", "output.field_interval=0",
+       "--set", "diagnostics.sections=20", "--checkpoint-interval", "1"]
+stopped, whole = scratch + "_stopped", scratch + "_whole"
+for d in (stopped, whole):
+    shutil.rmtree(d, ignore_errors=True)
+p11 = subprocess.Popen(one + ["--out", stopped], stderr=subprocess.PIPE, text=True, start_new_session=True)
+series = os.path.join(stopped, "cases", "pump-frequency=5", "series.h5")
+deadline = time.time() + 60
+while not os.path.exists(series) and time.time() < deadline:
+    time.sleep(0.05)
+time.sleep(0.5)
+os.killpg(p11.pid, signal.SIGTERM)
+p11.communicate(timeout=60)
+deadline = time.time() + 60
+while time.time() < deadline:  # the sweep has ended; its case may still be writing its checkpoint
+    try:
+        os.killpg(p11.pid, 0)
+        time.sleep(0.05)
+    except ProcessLookupError:
+        break
+with open(os.path.join(stopped, "cases", "pump-frequency=5", "summary.json")) as f:
+    assert json.load(f)["status"] == "interrupted"
+p12 = subprocess.run(one + ["--out", stopped], stderr=subprocess.PIPE, text=True)
+assert p12.returncode == 0 and "completed (resumed from its checkpoint)" in p12.stderr, p12.stderr
+p13 = subprocess.run(one + ["--out", whole], stderr=subprocess.PIPE, text=True)
+assert p13.returncode == 0 and "resumed" not in p13.stderr, p13.stderr
+flows = []
+for d in (stopped, whole):
+    with open(os.path.join(d, "sweep.csv")) as f:
+        flows.append([r["net_flow"] for r in csv.DictReader(f)])
+assert flows[0] == flows[1] and flows[0][0] != "", flows
 print("vpump_sweep: ok")
 
 # vpump_plot on one of the sweep's runs and on the sweep itself.

@@ -31,6 +31,15 @@ PARAMS = ["--param", "pump.frequency", "--values", "5,10", "--param", "lbm.mach_
 FAILING = {"pump-frequency=5_lbm-mach_limit=1e-6", "pump-frequency=10_lbm-mach_limit=1e-6"}
 
 
+def status_of(summary_path):
+    """A run's status from its summary.json; None while it does not exist."""
+    try:
+        with open(summary_path) as f:
+            return json.load(f)["status"]
+    except (OSError, ValueError, KeyError):
+        return None
+
+
 def run(cmd, env=None, ok=(0,)):
     p = subprocess.run(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, env=env)
     assert p.returncode in ok, (cmd, p.returncode, p.stdout, p.stderr)
@@ -194,12 +203,17 @@ with SlurmCluster(cluster_dir) as cluster:
         time.sleep(1.5)  # into the run
         cluster.run("scancel", "--signal=TERM", "--batch", f"{job3}_0")
         # A requeued job waits a while (its BeginTime) before Slurm starts it again; start it once it is back.
-        deadline = time.time() + 60
-        while time.time() < deadline:
-            state = cluster.run("squeue", "-h", "-j", job3, "-o", "%T", check=False).stdout.strip()
+        # Done is the case's completed summary with its job gone: on a loaded machine the job passes through
+        # states (and squeue through time-outs) in which it is briefly not listed.
+        summary_path = os.path.join(stop, "cases", name, "summary.json")
+        deadline = time.time() + 600
+        while True:
+            assert time.time() < deadline, cluster.run("squeue").stdout
+            q = cluster.run("squeue", "-h", "-j", job3, "-o", "%T", check=False)
+            state = q.stdout.strip() if q.returncode == 0 else "unknown"
             if state == "PENDING":
                 cluster.run("scontrol", "update", f"JobId={job3}_0", "StartTime=now", check=False)
-            if state in ("", "PENDING"):
+            if state == "" and status_of(summary_path) == "completed":
                 break
             time.sleep(0.2)
         cluster.wait_jobs_done(600)

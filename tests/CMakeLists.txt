@@ -163,3 +163,9 @@ add_test(NAME mpi.stopped_by_sigterm
                  ${PROJECT_SOURCE_DIR}/apps/tank2d.ini ${CMAKE_CURRENT_BINARY_DIR}/scratch_mpi_sigterm ${vpump_mpi_flags})
 set_tests_properties(mpi.same_bits_on_any_rank_count mpi.restart_on_other_rank_counts mpi.rank_killed
                      mpi.stopped_by_sigterm PROPERTIES ENVIRONMENT OMP_NUM_THREADS=1 PROCESSORS 2 TIMEOUT 300)
+# The tables of docs/validation.md against scripts/validation-tables' output from docs/data.
+add_test(NAME docs.validation_tables
+         COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/docs/test_validation_tables.py
+                 ${PROJECT_SOURCE_DIR}/scripts/validation-tables ${PROJECT_SOURCE_DIR}/docs/validation.md
+                 ${CMAKE_CURRENT_BINARY_DIR}/scratch_validation_tables)
+set_tests_properties(docs.validation_tables PROPERTIES TIMEOUT 300)

@@ -10,6 +10,10 @@
 //    compute_forces(t + dt/2); spread_forces();                   // f^{n+1/2}
 //    fluid.half_step(f);  interpolate_velocity(u^{n+1/2}, X^{n+1/2});
 //    fluid.full_step(f);  move the markers by dt from X^n;        // X^{n+1}
+//  Its IB meets the MAC fluid staggered (Peskin's: each velocity component
+//  spread and interpolated at its own face positions) or, as a diagnostic of
+//  the LBM-spectral difference, collocated as the LBM's (every component at the
+//  nodes, moved to and from the faces by the fluid's half-cell shift).
 #include <algorithm>
 #include <chrono>
 #include <cstdint>
@@ -254,9 +258,11 @@ class SpectralCoupling : public detail::StructureSide<D> {
 
  public:
   SpectralCoupling(Structure<D>& structure, const Grid<D>& grid, double rho, double nu, double dt,
-                   const DeltaKernel& kernel, TargetUpdate<D> drive)
-      : Side(structure, std::move(drive)), kernel_(kernel), fluid_(grid, rho, nu, dt), force_field_(grid) {
-    stencils_.update(kernel_, grid, s_.position);
+                   const DeltaKernel& kernel, TargetUpdate<D> drive, bool collocated = false)
+      : Side(structure, std::move(drive)), kernel_(kernel), fluid_(grid, rho, nu, dt), force_field_(grid),
+        collocated_(collocated) {
+    if (collocated_) at_nodes_ = VectorField<D>(grid);
+    update_stencils();
   }
 
   void step() {
@@ -264,7 +270,7 @@ class SpectralCoupling : public detail::StructureSide<D> {
     this->timed([&] {
       interpolate_velocity(fluid_.velocity());
       keep_and_move(0.5 * dt);
-      stencils_.update(kernel_, fluid_.grid(), s_.position);
+      update_stencils();
       this->compute_forces(time() + 0.5 * dt);
       spread_forces();
     });
@@ -273,7 +279,7 @@ class SpectralCoupling : public detail::StructureSide<D> {
     fluid_.full_step(force_field_);
     this->timed([&] {
       move_from_start(dt);
-      stencils_.update(kernel_, fluid_.grid(), s_.position);
+      update_stencils();
     });
     ++steps_;
   }
@@ -286,11 +292,23 @@ class SpectralCoupling : public detail::StructureSide<D> {
   void restored(long steps, double ib_seconds) {
     this->restored_counts(steps, ib_seconds);
     fluid_.state_restored();
-    stencils_.update(kernel_, fluid_.grid(), s_.position);
+    update_stencils();
   }
+  [[nodiscard]] bool collocated() const { return collocated_; }
 
  private:
-  void interpolate_velocity(const VectorField<D>& u) { interpolate(stencils_, u, velocity_); }
+  void update_stencils() {
+    if (collocated_) node_stencils_.update(kernel_, fluid_.grid(), s_.position);
+    else stencils_.update(kernel_, fluid_.grid(), s_.position);
+  }
+  void interpolate_velocity(const VectorField<D>& u) {
+    if (!collocated_) {
+      interpolate(stencils_, u, velocity_);
+      return;
+    }
+    fluid_.shift_half_cell(u, at_nodes_, false);
+    interpolate(node_stencils_, at_nodes_, velocity_);
+  }
   /// start_ = X, then X += dt U, in one pass on all threads for a large
   /// structure (value by value as the Eigen lines `start_ = X; X += dt * U`).
   void keep_and_move(double dt) {
@@ -315,12 +333,18 @@ class SpectralCoupling : public detail::StructureSide<D> {
     for (long i = 0; i < n; ++i) x[i] = x0[i] + dt * u[i];
   }
   void spread_forces() {
+    VectorField<D>& target = collocated_ ? at_nodes_ : force_field_;
     // Cleared on all threads (the whole allocation, pads included).
-    double* const f = force_field_.component(0);
-    const long n = static_cast<long>(force_field_.size_in_doubles());
+    double* const f = target.component(0);
+    const long n = static_cast<long>(target.size_in_doubles());
 #pragma omp parallel for schedule(static) if (n >= 65536)
     for (long i = 0; i < n; ++i) f[i] = 0.0;
-    spread(stencils_, force_, s_.measure, force_field_);
+    if (!collocated_) {
+      spread(stencils_, force_, s_.measure, force_field_);
+      return;
+    }
+    spread(node_stencils_, force_, s_.measure, at_nodes_);
+    fluid_.shift_half_cell(at_nodes_, force_field_, true);
   }
 
   DeltaKernel kernel_;
@@ -328,6 +352,9 @@ class SpectralCoupling : public detail::StructureSide<D> {
   VectorField<D> force_field_;
   MacStencils<D> stencils_;
   Points<D> start_;
+  bool collocated_;
+  Stencils<D> node_stencils_;  // collocated: the markers' node stencils
+  VectorField<D> at_nodes_;    // collocated: the force, then the velocity, at the nodes (scratch)
 };
 
 }  // namespace vpump

@@ -48,6 +48,10 @@ const Schema& vpump_schema() {
              "storage of the populations: double, or single (f - w in float, half the memory; arithmetic stays double)")
         .add("lbm.trt_magic", "0.1875", "TRT magic parameter Lambda = (tau+ - 1/2)(tau- - 1/2)")
         .add("lbm.mach_limit", "0.2", "a run whose max Mach number exceeds this stops with exit 3")
+        .add("spectral.coupling", "staggered",
+             "where the IB meets the MAC grid: staggered (each velocity component at its own faces, Peskin's) or "
+             "collocated (every component at the nodes, as the LBM's; shifted to and from the faces by half a cell, "
+             "spectrally: a diagnostic of the LBM-spectral difference)")
         .add("spectral.cfl_limit", "1", "a spectral run whose max CFL number u dt / h exceeds this stops with exit 3")
         .add("diagnostics.flux_x", "auto", "x (cm) of the flux section (tank2d); auto: the tube's right end")
         .add("diagnostics.sample_interval", "0.001", "s between samples written to series.h5")

@@ -29,7 +29,7 @@ class SpectralSolver {
   SpectralSolver(Config& c, const RunSettings& s, Case& model)
       : cfl_limit_(c.positive("spectral.cfl_limit")),
         coupling_(model.structure(), model.grid(), s.density, s.viscosity / s.density, spectral_dt(c, s, model.grid()),
-                  s.kernel, model.drive()),
+                  s.kernel, model.drive(), c.choice("spectral.coupling", {"staggered", "collocated"}) == "collocated"),
         node_u_(model.grid()),
         node_p_(model.grid()) {}
 
@@ -41,7 +41,7 @@ class SpectralSolver {
   [[nodiscard]] double time() const { return coupling_.time(); }
   [[nodiscard]] double ib_seconds() const { return coupling_.ib_seconds(); }
   [[nodiscard]] std::string describe() const {
-    return fmt::format("MAC grid, midpoint step, dt = {:.6g} s", coupling_.fluid().dt());
+    return fmt::format("MAC grid, {} IB, midpoint step, dt = {:.6g} s", coupling_name(), coupling_.fluid().dt());
   }
   /// Q and P straight from the MAC velocity and the cell-centred pressure.
   [[nodiscard]] typename Case::Sample section(const Case& model, const Points<D>& X) {
@@ -76,6 +76,7 @@ class SpectralSolver {
   void summarize(nlohmann::json& j) const {
     j["max_cfl"] = max_cfl_;
     j["max_divergence"] = max_divergence_;
+    j["coupling"] = coupling_name();
   }
   void summarize_failure(nlohmann::json& j) const { j["max_cfl"] = max_cfl_; }
   StateArrays state() { return coupling_.state(); }
@@ -89,6 +90,7 @@ class SpectralSolver {
   }
 
  private:
+  [[nodiscard]] const char* coupling_name() const { return coupling_.collocated() ? "collocated" : "staggered"; }
   /// Where the flux component's and the pressure's node 0 sit, in meshwidths:
   /// u_a half a cell off the node in every direction but a, p cell-centred.
   static std::pair<std::array<double, D>, std::array<double, D>> layout() {

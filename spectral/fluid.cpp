@@ -481,6 +481,37 @@ void Fluid<D>::inverse_scaled(std::vector<cplx>* in, VectorField<D>& out) {
 }
 
 template <int D>
+void Fluid<D>::shift_half_cell(const VectorField<D>& in, VectorField<D>& out, bool to_faces) {
+  const int nxh = grid_.cells[0] / 2 + 1;
+  if (shift_hat_.empty()) {
+    shift_hat_.assign(modes_, 0.0);
+    for (int d = 0; d < D; ++d) {
+      const int n = grid_.cells[d];
+      half_shift_[d].resize(d == 0 ? static_cast<std::size_t>(nxh) : static_cast<std::size_t>(n));
+      for (std::size_t k = 0; k < half_shift_[d].size(); ++k) {
+        const int signed_k = static_cast<int>(k) <= n / 2 ? static_cast<int>(k) : static_cast<int>(k) - n;
+        half_shift_[d][k] = 2 * signed_k == n ? 0.0 : std::polar(1.0, std::numbers::pi * signed_k / n);
+      }
+    }
+  }
+  const double norm = 1.0 / static_cast<double>(grid_.size());
+  auto* const spec = reinterpret_cast<fftw_complex*>(shift_hat_.data());
+  for (int a = 0; a < D; ++a) {
+    fftw_execute_dft_r2c(plans_->forward, const_cast<double*>(in.component(a)), spec);
+    for (std::size_t m = 0; m < modes_; ++m) {
+      // m = k_x + (n_x/2 + 1) (k_y + n_y k_z)
+      const std::size_t ny = static_cast<std::size_t>(grid_.cells[1]), rest = m / static_cast<std::size_t>(nxh);
+      const std::size_t k[3] = {m % static_cast<std::size_t>(nxh), rest % ny, rest / ny};
+      cplx factor = norm;
+      for (int d = 0; d < D; ++d)
+        if (d != a) factor *= to_faces ? half_shift_[d][k[d]] : std::conj(half_shift_[d][k[d]]);
+      shift_hat_[m] *= factor;
+    }
+    fftw_execute_dft_c2r(plans_->inverse, spec, out.component(a));
+  }
+}
+
+template <int D>
 void Fluid<D>::transforms_of_a_step() {
   // rhs_, rhat_, work_hat_ and u_next_ are scratch between steps (after a
   // full step rhat_ holds the old modes and u_next_ the old velocity).

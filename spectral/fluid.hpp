@@ -61,6 +61,12 @@ class Fluid {
   void velocity_at_nodes(VectorField<D>& out) const;
   /// Pressure averaged to the nodes, dyn/cm^D.
   void pressure_at_nodes(ScalarField<D>& out);
+  /// out = in moved by half a cell, by trigonometric interpolation: `to_faces`
+  /// takes a node field (every component at x = i h) to the MAC positions
+  /// (component a at x_a = i h, x_c = (i + 1/2) h), else back. The modes at the
+  /// Nyquist wavenumber of a shifted direction become zero (their half-cell
+  /// shift is not a real field). For the collocated coupling (apps/coupling.hpp).
+  void shift_half_cell(const VectorField<D>& in, VectorField<D>& out, bool to_faces);
   /// The 5-point (7-point) Laplacian symbol of mode k, 1/cm^2.
   [[nodiscard]] double laplacian_symbol(const std::array<int, D>& k) const;
   [[nodiscard]] double max_speed() const;
@@ -119,6 +125,10 @@ class Fluid {
   double phi_scale_ = 0.0;
   std::array<std::vector<std::complex<double>>, D> u_hat_, work_hat_, rhat_;
   std::vector<std::complex<double>> phi_hat_;
+  // shift_half_cell's: per direction, e^{i pi k / n_d} by wavenumber index (0
+  // at the Nyquist wavenumber), and its scratch spectrum; made when first used.
+  std::array<std::vector<std::complex<double>>, D> half_shift_;
+  std::vector<std::complex<double>> shift_hat_;
   // Per direction a, per wavenumber k_a (0 .. n_x/2 in x, 0 .. n_a - 1 else):
   // the forward difference's symbol (e^{i theta_a k_a} - 1) / h, the same for
   // every mode with that k_a (a table per direction, not per mode: the solve

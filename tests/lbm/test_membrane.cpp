@@ -82,12 +82,12 @@ MembraneResult relax_lbm(int cells, double t_end) {
   return r;
 }
 
-/// The spectral MAC fluid at the same dt.
-MembraneResult relax_spectral(int cells, double t_end) {
+/// The spectral MAC fluid at the same dt, with Peskin's staggered IB coupling or the collocated one.
+MembraneResult relax_spectral(int cells, double t_end, bool collocated = false) {
   const Grid<2> g = unit_box(cells);
   const double dt = g.h * g.h / (6.0 * mu);
   Structure<2> s = membrane(g.h);
-  SpectralCoupling<2> run(s, g, 1.0, mu, dt, make_kernel("cosine4"), {});
+  SpectralCoupling<2> run(s, g, 1.0, mu, dt, make_kernel("cosine4"), {}, collocated);
   MembraneResult r;
   r.spread_initial = radius_spread(s);
   const double area0 = polygon_area(s.position);
@@ -140,6 +140,23 @@ TEST(MembraneSpectral, EllipseRelaxesAndAgreesWithTheLbm) {
   // and they did move: the gap is small against the distance travelled.
   const double travelled = (lb.at_one_second - membrane(h).position).colwise().norm().maxCoeff();
   EXPECT_GT(travelled, 2 * h);
+}
+
+TEST(MembraneSpectral, CollocatedCouplingMovesTheMarkersAsTheStaggeredOne) {
+  // The IB at the nodes, shifted to and from the MAC faces spectrally: the
+  // same IB equations at the same order as Peskin's staggered coupling, so
+  // the two differ by O(h) in the markers' velocity, and the membrane keeps
+  // its area to the same bound.
+  const double h = 1.0 / 64;
+  const MembraneResult staggered = relax_spectral(64, 1.0), collocated = relax_spectral(64, 1.0, true);
+  const double gap = (collocated.at_one_second - staggered.at_one_second).colwise().norm().maxCoeff();
+  const double travelled = (staggered.at_one_second - membrane(h).position).colwise().norm().maxCoeff();
+  std::printf("collocated against staggered at t = 1 s: max marker gap %.4g h (travelled %.3g h); area drift %.4g "
+              "against %.4g\n", gap / h, travelled / h, collocated.area_drift, staggered.area_drift);
+  EXPECT_GT(travelled, 2 * h);
+  EXPECT_LT(gap, 0.1 * h);
+  EXPECT_GT(gap, 1e-6 * h);  // a different coupling, not the same code path
+  EXPECT_LT(collocated.area_drift, 0.02);
 }
 
 // The coupling's steps that make the moments only where the IB (and

@@ -3,6 +3,7 @@
 #include <gtest/gtest.h>
 
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <cstdio>
 #include <numbers>
@@ -65,6 +66,45 @@ TEST(SpectralFluid, TaylorGreenDecaysAtTheDiscreteOperatorsRate) {
   // And the continuous rate exp(-nu |k|^2 t) differs by the operator's O(h^2) error only.
   EXPECT_NEAR(ratio, std::exp(-nu * (kx * kx + ky * ky) * steps * dt), 0.02);
   EXPECT_GT(std::abs(ratio - std::exp(-nu * (kx * kx + ky * ky) * steps * dt)), 1e-6);  // not the continuous rate
+}
+
+TEST(SpectralFluid, HalfCellShiftIsExactBelowTheNyquistWavenumber) {
+  // Node fields made of modes below the Nyquist wavenumber, moved to the MAC
+  // positions: component a to (i h, (j + 1/2) h) for a = x, ((i + 1/2) h, j h)
+  // for a = y, the same functions sampled there, to rounding; and back to the
+  // nodes. A Nyquist mode along the shifted direction has no real half-cell
+  // shift: it is dropped.
+  const int nx = 32, ny = 16;
+  const Grid<2> g = box(nx, ny, 0.1);
+  spectral::Fluid<2> fluid(g, 1.0, 0.01, 0.001);
+  const double Lx = nx * g.h, Ly = ny * g.h;
+  auto smooth = [&](int a, double x, double y) {
+    return a == 0 ? std::cos(2 * pi * (3 * x / Lx + 2 * y / Ly) + 0.3) + 0.5 * std::sin(2 * pi * 7 * y / Ly)
+                  : std::sin(2 * pi * (x / Lx - 5 * y / Ly)) + 0.25 * std::cos(2 * pi * 15 * x / Lx + 1.0);
+  };
+  VectorField<2> nodes(g), faces(g), back(g);
+  for (int j = 0; j < ny; ++j)
+    for (int i = 0; i < nx; ++i)
+      for (int a = 0; a < 2; ++a) {
+        // plus a Nyquist mode along the direction component a is shifted in
+        const double nyquist = a == 0 ? std::cos(pi * j) : std::cos(pi * i);
+        nodes.component(a)[g.index(i, j)] = smooth(a, i * g.h, j * g.h) + nyquist;
+      }
+  fluid.shift_half_cell(nodes, faces, true);
+  double err = 0.0, round_trip = 0.0;
+  for (int j = 0; j < ny; ++j)
+    for (int i = 0; i < nx; ++i) {
+      err = std::max(err, std::abs(faces.component(0)[g.index(i, j)] - smooth(0, i * g.h, (j + 0.5) * g.h)));
+      err = std::max(err, std::abs(faces.component(1)[g.index(i, j)] - smooth(1, (i + 0.5) * g.h, j * g.h)));
+    }
+  fluid.shift_half_cell(faces, back, false);
+  for (int j = 0; j < ny; ++j)
+    for (int i = 0; i < nx; ++i)
+      for (int a = 0; a < 2; ++a)
+        round_trip = std::max(round_trip, std::abs(back.component(a)[g.index(i, j)] - smooth(a, i * g.h, j * g.h)));
+  std::printf("half-cell shift: max error %.3g at the faces, %.3g back at the nodes\n", err, round_trip);
+  EXPECT_LT(err, 1e-12);
+  EXPECT_LT(round_trip, 1e-12);
 }
 
 TEST(SpectralFluid, VelocityIsDivergenceFreeAfterEveryStep) {
@@ -141,6 +181,35 @@ double l2(const VectorField<3>& u) {
   return std::sqrt(s);
 }
 }  // namespace
+
+TEST(SpectralFluid3D, HalfCellShiftIsExactBelowTheNyquistWavenumber) {
+  // As in 2D: component a moved by half a cell along the two other directions.
+  Grid<3> g;
+  g.cells = {8, 12, 16};
+  g.h = 0.2;
+  spectral::Fluid<3> fluid(g, 1.0, 0.01, 0.001);
+  const std::array<double, 3> L{8 * g.h, 12 * g.h, 16 * g.h};
+  auto f = [&](int a, const std::array<double, 3>& x) {
+    const double phase = 2 * pi * ((a + 1) * x[0] / L[0] + (3 - a) * x[1] / L[1] + (a + 5) * x[2] / L[2]);
+    return std::cos(phase + 0.2 * a) + 0.5 * std::sin(2 * pi * 7 * x[2] / L[2]);
+  };
+  VectorField<3> nodes(g), faces(g);
+  for (int k = 0; k < 16; ++k)
+    for (int j = 0; j < 12; ++j)
+      for (int i = 0; i < 8; ++i)
+        for (int a = 0; a < 3; ++a) nodes.component(a)[g.index(i, j, k)] = f(a, {i * g.h, j * g.h, k * g.h});
+  fluid.shift_half_cell(nodes, faces, true);
+  double err = 0.0;
+  for (int k = 0; k < 16; ++k)
+    for (int j = 0; j < 12; ++j)
+      for (int i = 0; i < 8; ++i)
+        for (int a = 0; a < 3; ++a) {
+          std::array<double, 3> x{(i + 0.5) * g.h, (j + 0.5) * g.h, (k + 0.5) * g.h};
+          x[a] -= 0.5 * g.h;
+          err = std::max(err, std::abs(faces.component(a)[g.index(i, j, k)] - f(a, x)));
+        }
+  EXPECT_LT(err, 1e-12);
+}
 
 TEST(SpectralFluid3D, BeltramiModeDecaysAtTheDiscreteOperatorsRate) {
   Grid<3> g;

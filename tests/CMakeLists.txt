@@ -52,6 +52,11 @@ add_test(NAME vpump_sweep.slurm_array
                  ${PROJECT_BINARY_DIR}/apps/vpump_sweep ${PROJECT_SOURCE_DIR}/apps/tank2d.ini
                  ${CMAKE_CURRENT_BINARY_DIR}/scratch_sweep_slurm)
 set_tests_properties(vpump_sweep.slurm_array PROPERTIES ENVIRONMENT OMP_NUM_THREADS=1 PROCESSORS 2 TIMEOUT 900)
+add_test(NAME validation_runs.resume_and_archive
+         COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/apps/test_validation_runs.py
+                 ${PROJECT_SOURCE_DIR}/scripts/validation-runs ${PROJECT_BINARY_DIR} ${PROJECT_SOURCE_DIR}/docs/data
+                 ${CMAKE_CURRENT_BINARY_DIR}/scratch_validation_runs)
+set_tests_properties(validation_runs.resume_and_archive PROPERTIES TIMEOUT 600)
 # Two cases at once, one thread each: both cores.
 add_test(NAME tank2d.grid_convergence
          COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/apps/test_convergence.py

@@ -7,7 +7,8 @@ Usage: test_validation_tables.py VALIDATION_TABLES DOC SCRATCH
 
 Asserted: --check passes on DOC; it fails (exit 1, naming the study) on a copy
 with one figure of the Fig. 7 table changed; --update on a copy whose fig7
-region is emptied gives DOC back byte for byte.
+region is emptied gives DOC back byte for byte (the regions of the studies
+not run, as convergence, kept as they are).
 """
 import os
 import shutil
@@ -24,7 +25,8 @@ assert p.returncode == 0, "docs/validation.md differs from scripts/validation-ta
 with open(doc) as f:
     text = f.read()
 begin, end = "<!-- validation-tables fig7 -->", "<!-- /validation-tables -->"
-i, j = text.index(begin) + len(begin), text.index(end)
+i = text.index(begin) + len(begin)
+j = text.index(end, i)
 region = text[i:j]
 row = next(line for line in region.splitlines() if line.startswith("| 0.05 |"))
 changed = os.path.join(scratch, "changed.md")

@@ -496,17 +496,19 @@ void Fluid<D>::shift_half_cell(const VectorField<D>& in, VectorField<D>& out, bo
   }
   const double norm = 1.0 / static_cast<double>(grid_.size());
   auto* const spec = reinterpret_cast<fftw_complex*>(shift_hat_.data());
+  // Modes by rows along x, as solve_modes: m = k_x + (n_x/2 + 1) (k_y + n_y k_z).
+  const int ny = grid_.cells[1], rows = static_cast<int>(modes_) / nxh;
   for (int a = 0; a < D; ++a) {
     fftw_execute_dft_r2c(plans_->forward, const_cast<double*>(in.component(a)), spec);
-    for (std::size_t m = 0; m < modes_; ++m) {
-      // m = k_x + (n_x/2 + 1) (k_y + n_y k_z)
-      const std::size_t ny = static_cast<std::size_t>(grid_.cells[1]), rest = m / static_cast<std::size_t>(nxh);
-      const std::size_t k[3] = {m % static_cast<std::size_t>(nxh), rest % ny, rest / ny};
-      cplx factor = norm;
-      for (int d = 0; d < D; ++d)
-        if (d != a) factor *= to_faces ? half_shift_[d][k[d]] : std::conj(half_shift_[d][k[d]]);
-      shift_hat_[m] *= factor;
-    }
+    std::size_t m = 0;
+    for (int row = 0; row < rows; ++row)
+      for (int kx = 0; kx < nxh; ++kx, ++m) {
+        const int k[3] = {kx, row % ny, row / ny};
+        cplx factor = norm;
+        for (int d = 0; d < D; ++d)
+          if (d != a) factor *= to_faces ? half_shift_[d][k[d]] : std::conj(half_shift_[d][k[d]]);
+        shift_hat_[m] *= factor;
+      }
     fftw_execute_dft_c2r(plans_->inverse, spec, out.component(a));
   }
 }
